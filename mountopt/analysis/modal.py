@@ -1,0 +1,228 @@
+"""Modal analysis: ``K u = lambda M u`` and everything ENGSIM reported about the modes."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import scipy.linalg
+
+from mountopt.analysis.restraint import check_restrained
+from mountopt.analysis.static import StaticDeflection, static_deflection
+from mountopt.model.assembly import mount_transform, rotation_matrix
+from mountopt.model.system import DOF_LABELS, DOF_NAMES, MOUNT_AXES, MountSystem
+
+__all__ = [
+    "ModalAnalysis",
+    "analyze",
+    "energy_distribution",
+    "mode_labels",
+    "natural_frequencies",
+    "normalize_modes",
+    "solve_modes",
+]
+
+
+def mode_labels(n: int = 6) -> list[int]:
+    """Mode numbers ``1..n`` used as column labels."""
+    return list(range(1, n + 1))
+
+
+def solve_modes(mass: np.ndarray, stiffness: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues ``lambda`` (ascending, (rad/s)^2) and mass-normalised modes (columns).
+
+    ``u_i^T M u_j = delta_ij``; solved with :func:`scipy.linalg.eigh` on the symmetric pair.
+    """
+    k = 0.5 * (stiffness + stiffness.T)
+    lam, u = scipy.linalg.eigh(k, mass)
+    return lam, u
+
+
+def normalize_modes(u: np.ndarray) -> np.ndarray:
+    """Scale each column so its largest-magnitude component is +1 (the paper's convention)."""
+    idx = np.argmax(np.abs(u), axis=0)
+    return u / u[idx, np.arange(u.shape[1])]
+
+
+def energy_distribution(u: np.ndarray, mass: np.ndarray) -> np.ndarray:
+    """Percent of each mode's kinetic energy in each DOF: ``100 u_i (M u)_i / u^T M u``.
+
+    With products of inertia an entry can be slightly negative; each column sums to 100.
+    """
+    mu = mass @ u
+    return 100.0 * u * mu / np.sum(u * mu, axis=0)
+
+
+def natural_frequencies(system: MountSystem) -> np.ndarray:
+    """Natural frequencies in Hz, ascending (the fast path: no mode shapes, no checks).
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> natural_frequencies(load_problem("v6_diesel")).round(2)
+    array([ 4.47,  5.97,  7.48,  9.87, 12.27, 16.45])
+    """
+    lam = scipy.linalg.eigh(system.stiffness_matrix(), system.mass_matrix(), eigvals_only=True)
+    return np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * math.pi)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class ModalAnalysis:
+    """Natural frequencies, modes, energy distribution, mount forces and static deflection.
+
+    Create it with :func:`analyze`. Tables are pandas objects: rows are DOF
+    (``x, y, z, rx, ry, rz``) or mounts, columns are modes ``1..6`` in ascending frequency.
+
+    Attributes
+    ----------
+    system : MountSystem
+        The analysed system.
+    eigenvalues : ndarray
+        ``lambda = omega^2`` in (rad/s)^2, ascending.
+    modes : ndarray
+        Mass-normalised mode shapes as columns (``u^T M u = 1``).
+    """
+
+    system: MountSystem
+    eigenvalues: np.ndarray = field(repr=False)
+    modes: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "eigenvalues", _frozen(self.eigenvalues))
+        object.__setattr__(self, "modes", _frozen(self.modes))
+
+    @property
+    def frequencies_hz(self) -> pd.Series:
+        """Natural frequencies (Hz), ascending, indexed by mode number."""
+        f = np.sqrt(np.clip(self.eigenvalues, 0.0, None)) / (2.0 * math.pi)
+        return pd.Series(f, index=pd.Index(mode_labels(), name="mode"), name="frequency_hz")
+
+    @cached_property
+    def mode_shapes(self) -> pd.DataFrame:
+        """Mode shapes, largest-magnitude component = +1 (m and rad, mixed as in the paper)."""
+        return pd.DataFrame(
+            normalize_modes(self.modes),
+            index=pd.Index(DOF_LABELS, name="dof"),
+            columns=pd.Index(mode_labels(), name="mode"),
+        )
+
+    @cached_property
+    def energy_distribution(self) -> pd.DataFrame:
+        """Kinetic energy per DOF, percent of each mode's total (columns sum to 100)."""
+        return pd.DataFrame(
+            energy_distribution(self.modes, self.system.mass_matrix()),
+            index=pd.Index(DOF_LABELS, name="dof"),
+            columns=pd.Index(mode_labels(), name="mode"),
+        )
+
+    @property
+    def dominant_dof(self) -> pd.DataFrame:
+        """Each mode's dominant DOF, its energy share (%) and a readable name."""
+        e = self.energy_distribution
+        dof = e.idxmax(axis=0)
+        return pd.DataFrame(
+            {
+                "frequency_hz": self.frequencies_hz,
+                "dof": dof,
+                "name": [DOF_NAMES[d] for d in dof],
+                "energy_share_pct": e.max(axis=0),
+            }
+        )
+
+    @cached_property
+    def local_mount_forces(self) -> np.ndarray:
+        """Mount forces (N) in local axes for the normalised mode shapes, ``(n_mounts, 3, 6)``."""
+        shapes = self.mode_shapes.to_numpy()
+        out = []
+        cg = np.asarray(self.system.body.cg)
+        for m in self.system.mounts:
+            rot = rotation_matrix(np.asarray(m.orientation))
+            t = mount_transform(np.asarray(m.position) - cg)
+            out.append(np.asarray(m.stiffness)[:, None] * (rot.T @ t @ shapes))
+        return np.array(out)
+
+    @cached_property
+    def mount_forces(self) -> pd.DataFrame:
+        """Normalised mount forces per mode (the paper's result f).
+
+        Each mount's force in its local compression/lateral/fore-aft axes, ``k (R^T T u)``,
+        scaled so the largest magnitude in each mode is 1; signs follow the mode shapes.
+        """
+        f = self.local_mount_forces
+        f = f / np.abs(f).max(axis=(0, 1))
+        index = pd.MultiIndex.from_product(
+            [self.system.mount_names, MOUNT_AXES], names=["mount", "axis"]
+        )
+        return pd.DataFrame(
+            f.reshape(-1, 6), index=index, columns=pd.Index(mode_labels(), name="mode")
+        )
+
+    @cached_property
+    def mount_force_share(self) -> pd.DataFrame:
+        """Each mount's share (%) of the sum of mount force magnitudes in each mode."""
+        mag = np.linalg.norm(self.local_mount_forces, axis=1)
+        return pd.DataFrame(
+            100.0 * mag / mag.sum(axis=0),
+            index=pd.Index(self.system.mount_names, name="mount"),
+            columns=pd.Index(mode_labels(), name="mode"),
+        )
+
+    @cached_property
+    def static(self) -> StaticDeflection:
+        """Static deflection under the body's gravity vector."""
+        return static_deflection(self.system)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON-ready summary (lists and floats)."""
+        shapes = self.mode_shapes
+        st = self.static
+        return {
+            "name": self.system.name,
+            "title": self.system.title,
+            "dof": list(DOF_LABELS),
+            "frequencies_hz": self.frequencies_hz.tolist(),
+            "mode_shapes": shapes.to_numpy().tolist(),
+            "energy_distribution_pct": self.energy_distribution.to_numpy().tolist(),
+            "dominant_dof": self.dominant_dof["dof"].tolist(),
+            "dominant_energy_share_pct": self.dominant_dof["energy_share_pct"].tolist(),
+            "mount_forces": {
+                name: self.mount_forces.loc[name].to_numpy().tolist()
+                for name in self.system.mount_names
+            },
+            "mount_force_axes": list(MOUNT_AXES),
+            "static_deflection": st.to_dict(),
+        }
+
+
+def analyze(system: MountSystem, *, check: bool = True) -> ModalAnalysis:
+    """Modal analysis of a system.
+
+    Parameters
+    ----------
+    system : MountSystem
+        The body and its mounts.
+    check : bool
+        First check that the mounts hold the body in all six DOF (raises
+        :class:`~mountopt.errors.UnrestrainedSystemError` naming the free motion).
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> result = analyze(load_problem("v6_diesel"))
+    >>> result.frequencies_hz.round(2).tolist()
+    [4.47, 5.97, 7.48, 9.87, 12.27, 16.45]
+    """
+    if check:
+        check_restrained(system)
+    lam, u = solve_modes(system.mass_matrix(), system.stiffness_matrix())
+    return ModalAnalysis(system, lam, u)

@@ -1,0 +1,85 @@
+"""Static deflection of the body and its mounts under a constant load (gravity by default)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from mountopt.model.assembly import mount_transform, rotation_matrix
+from mountopt.model.system import DOF_LABELS, MOUNT_AXES, MountSystem
+
+__all__ = ["StaticDeflection", "static_deflection"]
+
+
+@dataclass(frozen=True, eq=False)
+class StaticDeflection:
+    """C.G. displacement and mount deflections/forces under one static load.
+
+    Mount deflections are the displacement of the body's attachment point along the
+    mount's local axes (compression, lateral, fore/aft); a mount's force is
+    ``k * deflection``, the load it carries (the mount pushes back with the opposite).
+    The mount forces, turned to body axes, sum to the applied force.
+    """
+
+    system: MountSystem
+    load: np.ndarray = field(repr=False)
+    displacement: np.ndarray = field(repr=False)
+    name: str = "gravity"
+
+    @property
+    def cg_displacement(self) -> pd.Series:
+        """C.G. translation (m) and rotation (rad), indexed ``x .. rz``."""
+        return pd.Series(
+            self.displacement, index=pd.Index(DOF_LABELS, name="dof"), name="displacement"
+        )
+
+    @property
+    def mounts(self) -> pd.DataFrame:
+        """Per mount: deflection (m) and force (N) along each local axis."""
+        rows = {}
+        cg = np.asarray(self.system.body.cg)
+        for m in self.system.mounts:
+            rot = rotation_matrix(np.asarray(m.orientation))
+            d = rot.T @ mount_transform(np.asarray(m.position) - cg) @ self.displacement
+            f = np.asarray(m.stiffness) * d
+            rows[m.name] = {
+                **{f"deflection_{a}_m": d[i] for i, a in enumerate(MOUNT_AXES)},
+                **{f"force_{a}_N": f[i] for i, a in enumerate(MOUNT_AXES)},
+            }
+        return pd.DataFrame.from_dict(rows, orient="index").rename_axis("mount")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "load_case": self.name,
+            "load": self.load.tolist(),
+            "cg_displacement": self.displacement.tolist(),
+            "mounts": {name: row.to_dict() for name, row in self.mounts.iterrows()},
+        }
+
+
+def static_deflection(
+    system: MountSystem,
+    force: Any = None,
+    moment: Any = (0.0, 0.0, 0.0),
+    name: str | None = None,
+) -> StaticDeflection:
+    """Solve ``K x = [force; moment]`` (force at the C.G., N; moment, N m).
+
+    With no ``force``, the load is the body's weight ``m g`` (gravity from the problem).
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> s = static_deflection(load_problem("v6_diesel"))
+    >>> bool(s.cg_displacement["z"] < 0)  # it sags under its weight
+    True
+    """
+    if force is None:
+        force = system.body.mass * np.asarray(system.body.gravity)
+        name = name or "gravity"
+    load = np.concatenate([np.asarray(force, dtype=float), np.asarray(moment, dtype=float)])
+    x = np.linalg.solve(system.stiffness_matrix(), load)
+    return StaticDeflection(system, load, x, name or "load")

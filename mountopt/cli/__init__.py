@@ -1,0 +1,51 @@
+"""The ``mountopt`` command line: a thin layer of argparse subcommands over the API.
+
+Every subcommand module has ``add_parser(subparsers)`` and a ``run(args) -> int``. Errors
+that are the user's (bad problem file, bad options, existing output) print one line on
+stderr and give exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from mountopt.errors import MountoptError
+
+__all__ = ["build_parser", "main"]
+
+EXIT_OK = 0
+EXIT_FAILED = 1  # the command ran but its result is not a success (e.g. a failed solve)
+EXIT_USAGE = 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from mountopt import __version__
+    from mountopt.cli import analyze, problems
+
+    parser = argparse.ArgumentParser(
+        prog="mountopt",
+        description="Design of vibration isolation systems: a rigid body on compliant mounts.",
+    )
+    parser.add_argument("--version", action="version", version=f"mountopt {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module in (analyze, problems):
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (0 ok, 1 result not a success, 2 bad input)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return int(args.run(args))
+    except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+    except (MountoptError, FileExistsError) as exc:
+        print(f"mountopt: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except BrokenPipeError:  # e.g. `mountopt analyze v6_diesel | head`
+        sys.stderr.close()
+        return EXIT_OK

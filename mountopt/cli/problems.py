@@ -1,0 +1,23 @@
+"""``mountopt problems``: list the named problems and where they are."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("problems", help="list the shipped (and MOUNTOPT_PROBLEM_PATH) problems")
+    p.add_argument("--paths", action="store_true", help="show each problem's file")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mountopt.io.problem_file import load_problem
+    from mountopt.io.registry import shipped_problems
+
+    for name, path in shipped_problems().items():
+        title = load_problem(path).title
+        print(f"{name:24s} {title}" + (f"\n{'':24s} {path}" if args.paths else ""))
+    return 0

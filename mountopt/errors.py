@@ -1,0 +1,94 @@
+"""Exception and warning types.
+
+Every error mountopt raises on purpose derives from :class:`MountoptError` and also from
+the matching builtin, so ``except ValueError`` keeps working for callers who do not know
+mountopt's types.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+__all__ = [
+    "DesignError",
+    "InaccurateSolutionWarning",
+    "InvalidSystemError",
+    "MountoptError",
+    "MountoptWarning",
+    "ProblemFileError",
+    "SolverError",
+    "UnrestrainedSystemError",
+    "did_you_mean",
+]
+
+
+class MountoptError(Exception):
+    """Base class of all mountopt errors."""
+
+
+class InvalidSystemError(MountoptError, ValueError):
+    """A body or mount description that is physically invalid.
+
+    ``key`` names the offending field in problem-file notation (``body.mass``,
+    ``mounts[2].stiffness``) so that the file loader can report it.
+    """
+
+    def __init__(self, key: str, message: str) -> None:
+        self.key = key
+        self.message = message
+        super().__init__(f"{key}: {message}" if key else message)
+
+
+class UnrestrainedSystemError(InvalidSystemError):
+    """The mounts do not hold the body in all six degrees of freedom (K is singular)."""
+
+
+class ProblemFileError(MountoptError, ValueError):
+    """A problem file that cannot be read: missing, not TOML, or invalid content.
+
+    The message is one line: ``path[:line]: key: what is wrong``.
+    """
+
+    def __init__(self, path: object, key: str, message: str, line: int | None = None) -> None:
+        self.path = str(path)
+        self.key = key
+        self.line = line
+        self.message = message
+        where = self.path if line is None else f"{self.path}:{line}"
+        super().__init__(f"{where}: {key}: {message}" if key else f"{where}: {message}")
+
+
+class DesignError(MountoptError, ValueError):
+    """Invalid optimisation or study settings (band, groups, mounts, scales, bounds, weights)."""
+
+
+class SolverError(MountoptError, RuntimeError):
+    """A solve that failed outright (not merely inaccurate or infeasible)."""
+
+    def __init__(self, message: str, result: object | None = None) -> None:
+        self.result = result
+        super().__init__(message)
+
+
+class MountoptWarning(UserWarning):
+    """Base class of mountopt warnings."""
+
+
+class InaccurateSolutionWarning(MountoptWarning):
+    """The solver stopped at an acceptable but not optimal point."""
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """Return ``"; did you mean 'x'?"`` for the closest choice, or list the valid choices.
+
+    Examples
+    --------
+    >>> did_you_mean("positon", ["position", "stiffness"])
+    "; did you mean 'position'?"
+    """
+    choices = sorted(set(choices))
+    close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
+    if close:
+        return f"; did you mean {close[0]!r}?"
+    return "; valid choices: " + ", ".join(repr(c) for c in choices)

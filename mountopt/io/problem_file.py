@@ -1,0 +1,380 @@
+"""Problem files: TOML in SI units, angles in degrees.
+
+The key names below are the contract that every tool reads and writes::
+
+    name = "v6_diesel"
+    title = "V-6 diesel engine on four rubber mounts"
+    source = "Spiekermann, Radcliffe & Goodman 1985, Table 1"
+
+    [body]
+    mass = 276.70                  # kg
+    inertia = [[15.80, 0.80, -0.90], [0.80, 11.64, 3.20], [-0.90, 3.20, 15.69]]
+    cg = [0.0, 0.0, 0.0]           # m, optional
+    gravity = [0.0, 0.0, -9.81]    # m/s^2, optional
+    dimensions = [0.6, 0.7, 0.6]   # m, optional, for drawing
+
+    [[mounts]]
+    name = "1"                                 # optional, default its number
+    position = [-0.225, -0.309, -0.199]        # m
+    stiffness = [223667.0, 44733.0, 44733.0]   # N/m: compression, lateral, fore/aft
+    orientation = [0.0, -45.0, 0.0]            # deg, optional, default zeros
+
+    [reference]                    # optional: a known answer for this problem
+    frequencies_hz = [4.47, 5.97, 7.48, 9.87, 12.26, 16.46]
+    frequency_tolerance_hz = 0.01
+    note = "Table 2 of the paper"
+
+Files are parsed with :mod:`tomllib`; nothing a user supplies is evaluated or unpickled.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from mountopt.errors import InvalidSystemError, ProblemFileError, did_you_mean
+from mountopt.io import toml_writer
+from mountopt.io.atomic import write_text_atomic
+from mountopt.io.registry import find_problem, shipped_problems
+from mountopt.model.system import Body, Mount, MountSystem
+from mountopt.model.validate import number, vector
+
+__all__ = [
+    "Reference",
+    "dumps_problem",
+    "load_problem",
+    "loads_problem",
+    "problem_reference",
+    "save_problem",
+    "system_from_dict",
+    "system_to_dict",
+]
+
+TOP_KEYS = {"name", "title", "source", "body", "mounts", "reference"}
+BODY_KEYS = {"mass", "inertia", "cg", "gravity", "dimensions"}
+BODY_REQUIRED = ("mass", "inertia")
+MOUNT_KEYS = {"name", "position", "stiffness", "orientation"}
+MOUNT_REQUIRED = ("position", "stiffness")
+REFERENCE_KEYS = {
+    "frequencies_hz",
+    "frequency_tolerance_hz",
+    "mode_shapes",
+    "mode_shape_tolerance",
+    "note",
+}
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A problem's known answer, shipped with it (pymoo style) and tested against it."""
+
+    frequencies_hz: tuple[float, ...] | None = None
+    frequency_tolerance_hz: float = 0.01
+    mode_shapes: tuple[tuple[float, ...], ...] | None = None
+    mode_shape_tolerance: float = 0.005
+    note: str = ""
+
+
+class _Context:
+    """Where we are in a file, for one-line error messages with a line number if we can."""
+
+    def __init__(self, path: object, text: str | None) -> None:
+        self.path = path
+        self.text = text
+
+    def error(self, key: str, message: str) -> ProblemFileError:
+        return ProblemFileError(self.path, key, message, _locate(self.text, key))
+
+
+def _locate(text: str | None, key: str) -> int | None:
+    """Best-effort line number of a dotted key such as ``mounts[2].stiffness[1]``."""
+    if not text or not key:
+        return None
+    parts = re.findall(r"([A-Za-z_][\w-]*)(?:\[(\d+)\])?", key)
+    if not parts:
+        return None
+    table, index = parts[0]
+    leaf = parts[1][0] if len(parts) > 1 else None
+    lines = text.splitlines()
+    current, count, header_line = "", -1, None
+    for n, raw in enumerate(lines, start=1):
+        line = raw.split("#", 1)[0].strip()
+        m = re.fullmatch(r"\[\[\s*([\w.-]+)\s*\]\]", line)
+        if m:
+            current = m.group(1)
+            count = count + 1 if current == table else count
+            if current == table and index and int(index) == count and leaf is None:
+                return n
+            if current == table and index and int(index) == count:
+                header_line = n
+            continue
+        m = re.fullmatch(r"\[\s*([\w.-]+)\s*\]", line)
+        if m:
+            current = m.group(1)
+            if current == table and leaf is None:
+                return n
+            continue
+        if leaf is None:
+            if current == "" and re.match(rf"{re.escape(table)}\s*=", line):
+                return n
+            continue
+        in_table = current == table and (not index or int(index) == count)
+        if in_table and re.match(rf"{re.escape(leaf)}\s*=", line):
+            return n
+    return header_line
+
+
+def _check_keys(ctx: _Context, prefix: str, table: Mapping[str, Any], valid: set[str]) -> None:
+    for k in table:
+        if k not in valid:
+            key = f"{prefix}.{k}" if prefix else k
+            raise ctx.error(key, "unknown key" + did_you_mean(k, valid))
+
+
+def _require_table(ctx: _Context, key: str, value: Any) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ctx.error(key, f"expected a table ([{key}]), got {type(value).__name__}")
+    return value
+
+
+def _string(ctx: _Context, key: str, value: Any) -> str:
+    if not isinstance(value, str):
+        raise ctx.error(key, f"expected a string, got {value!r}")
+    return value
+
+
+def system_from_dict(
+    data: Mapping[str, Any], path: object = "<problem>", text: str | None = None
+) -> MountSystem:
+    """Build a validated :class:`MountSystem` from parsed problem-file data.
+
+    Raises :class:`~mountopt.errors.ProblemFileError` naming ``path`` and the offending key.
+    """
+    ctx = _Context(path, text)
+    _require_table(ctx, "", data)
+    _check_keys(ctx, "", data, TOP_KEYS)
+    if "body" not in data:
+        raise ctx.error("body", "missing key: the [body] table is required")
+    body_data = _require_table(ctx, "body", data["body"])
+    _check_keys(ctx, "body", body_data, BODY_KEYS)
+    for k in BODY_REQUIRED:
+        if k not in body_data:
+            raise ctx.error(f"body.{k}", "missing key")
+    try:
+        body = Body(**body_data)
+    except InvalidSystemError as exc:
+        raise ctx.error(exc.key, exc.message) from None
+
+    raw_mounts = data.get("mounts")
+    if raw_mounts is None:
+        raise ctx.error("mounts", "missing key: no [[mounts]]; at least one mount is needed")
+    if not isinstance(raw_mounts, list):
+        raise ctx.error("mounts", "expected an array of tables ([[mounts]])")
+    mounts = []
+    for i, m in enumerate(raw_mounts):
+        key = f"mounts[{i}]"
+        _require_table(ctx, key, m)
+        _check_keys(ctx, key, m, MOUNT_KEYS)
+        for k in MOUNT_REQUIRED:
+            if k not in m:
+                raise ctx.error(f"{key}.{k}", "missing key")
+        fields = dict(m)
+        fields.setdefault("name", str(i + 1))
+        try:
+            mounts.append(Mount(**fields))
+        except InvalidSystemError as exc:
+            raise ctx.error(key + exc.key.removeprefix("mount"), exc.message) from None
+
+    meta = {}
+    for k in ("name", "title", "source"):
+        if k in data:
+            meta[k] = _string(ctx, k, data[k])
+    if "name" not in meta:
+        meta["name"] = Path(str(path)).stem if str(path) != "<problem>" else "system"
+    try:
+        system = MountSystem(body=body, mounts=tuple(mounts), **meta)
+    except InvalidSystemError as exc:
+        raise ctx.error(exc.key, exc.message) from None
+    if "reference" in data:
+        _reference(ctx, data["reference"])  # validate now; read it with problem_reference()
+    # A system the mounts do not hold is bad input: say which motion is free.
+    from mountopt.analysis.restraint import check_restrained
+
+    try:
+        check_restrained(system)
+    except InvalidSystemError as exc:
+        raise ctx.error(exc.key, exc.message) from None
+    return system
+
+
+def _reference(ctx: _Context, value: Any) -> Reference:
+    table = _require_table(ctx, "reference", value)
+    _check_keys(ctx, "reference", table, REFERENCE_KEYS)
+    out: dict[str, Any] = {}
+    try:
+        if "frequencies_hz" in table:
+            f = table["frequencies_hz"]
+            out["frequencies_hz"] = vector("reference.frequencies_hz", f, 6)
+        if "mode_shapes" in table:
+            rows = table["mode_shapes"]
+            if not isinstance(rows, list) or len(rows) != 6:
+                raise InvalidSystemError("reference.mode_shapes", "expected 6 rows of 6 numbers")
+            out["mode_shapes"] = tuple(
+                vector(f"reference.mode_shapes[{i}]", r, 6) for i, r in enumerate(rows)
+            )
+        for k in ("frequency_tolerance_hz", "mode_shape_tolerance"):
+            if k in table:
+                v = number(f"reference.{k}", table[k])
+                if v <= 0:
+                    raise InvalidSystemError(f"reference.{k}", "must be positive")
+                out[k] = v
+    except InvalidSystemError as exc:
+        raise ctx.error(exc.key, exc.message) from None
+    if "note" in table:
+        out["note"] = _string(ctx, "reference.note", table["note"])
+    return Reference(**out)
+
+
+def _read(source: str | os.PathLike[str]) -> tuple[Path, str]:
+    """Resolve a path or a shipped problem's name and read its text."""
+    path = Path(source)
+    if not path.exists():
+        text_source = str(source)
+        looks_like_name = path.suffix == "" and os.sep not in text_source and "/" not in text_source
+        named = find_problem(text_source) if looks_like_name else None
+        if named is None:
+            shipped = list(shipped_problems())
+            hint = did_you_mean(path.stem, shipped) if shipped else ""
+            raise ProblemFileError(
+                source,
+                "",
+                "no such file or shipped problem"
+                + hint.replace("valid choices", "shipped problems"),
+            )
+        path = named
+    if path.is_dir():
+        raise ProblemFileError(path, "", "is a folder, not a problem file")
+    try:
+        return path, path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProblemFileError(path, "", f"not a text file ({exc.reason})") from None
+    except OSError as exc:
+        raise ProblemFileError(path, "", exc.strerror or str(exc)) from None
+
+
+def _parse(text: str, path: object) -> dict[str, Any]:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = re.search(r"\s*\(at line (\d+), column (\d+)\)\s*$", msg)
+        line = int(m.group(1)) if m else None
+        if m:
+            msg = msg[: m.start()] + f" (column {m.group(2)})"
+        raise ProblemFileError(path, "", f"not valid TOML: {msg}", line) from None
+
+
+def load_problem(source: str | os.PathLike[str]) -> MountSystem:
+    """Load a problem file by path, or a shipped/user problem by name.
+
+    Parameters
+    ----------
+    source : str or path
+        A path to a ``.toml`` file, or a name such as ``"v6_diesel"`` (see
+        :func:`mountopt.io.registry.shipped_problems`).
+
+    Raises
+    ------
+    ProblemFileError
+        One line naming the file, the key and what is wrong.
+
+    Examples
+    --------
+    >>> load_problem("v6_diesel").body.mass
+    276.7
+    """
+    path, text = _read(source)
+    return system_from_dict(_parse(text, path), path, text)
+
+
+def loads_problem(text: str, path: object = "<string>") -> MountSystem:
+    """Parse problem-file text (see :func:`load_problem`)."""
+    return system_from_dict(_parse(text, path), path, text)
+
+
+def problem_reference(source: str | os.PathLike[str]) -> Reference | None:
+    """The ``[reference]`` table (known answer) of a problem file, if it has one."""
+    path, text = _read(source)
+    data = _parse(text, path)
+    if "reference" not in data:
+        return None
+    return _reference(_Context(path, text), data["reference"])
+
+
+def system_to_dict(system: MountSystem) -> dict[str, Any]:
+    """The problem-file data of a system (the inverse of :func:`system_from_dict`)."""
+    body = system.body
+    body_data: dict[str, Any] = {
+        "mass": body.mass,
+        "inertia": [list(r) for r in body.inertia],
+        "cg": list(body.cg),
+        "gravity": list(body.gravity),
+    }
+    if body.dimensions is not None:
+        body_data["dimensions"] = list(body.dimensions)
+    data: dict[str, Any] = {"name": system.name}
+    if system.title:
+        data["title"] = system.title
+    if system.source:
+        data["source"] = system.source
+    data["body"] = body_data
+    data["mounts"] = [
+        {
+            "name": m.name,
+            "position": list(m.position),
+            "stiffness": list(m.stiffness),
+            "orientation": list(m.orientation),
+        }
+        for m in system.mounts
+    ]
+    return data
+
+
+_UNITS = {
+    "body.mass": "kg",
+    "body.inertia": "kg m^2 about the C.G.",
+    "body.cg": "m",
+    "body.gravity": "m/s^2, body axes",
+    "body.dimensions": "m, for drawing",
+    "mounts.position": "m",
+    "mounts.stiffness": "N/m: compression, lateral, fore/aft",
+    "mounts.orientation": "deg: about body X, then Y, then Z",
+}
+
+
+def dumps_problem(system: MountSystem, header: str = "") -> str:
+    """Problem-file text of a system; reading it back gives an equal system."""
+    lines = [f"# {h}" if h else "#" for h in header.splitlines()]
+    text = toml_writer.dumps(system_to_dict(system), comments=_UNITS)
+    return ("\n".join(lines) + "\n\n" if lines else "") + text
+
+
+def save_problem(
+    system: MountSystem, path: str | os.PathLike[str], *, overwrite: bool = False, header: str = ""
+) -> Path:
+    """Write a system as a problem file, atomically; refuse to replace a file unless asked.
+
+    Raises
+    ------
+    FileExistsError
+        If ``path`` exists and ``overwrite`` is false.
+    """
+    path = Path(path)
+    text = dumps_problem(system, header)
+    write_text_atomic(path, text, overwrite=overwrite)
+    return path

@@ -1,0 +1,145 @@
+"""Mass and stiffness matrices of a rigid body on linear mounts (the paper's model).
+
+Written once for numpy arrays (optionally batched) and CasADi symbols, see
+:mod:`mountopt.model.backend`. Conventions, from Spiekermann, Radcliffe & Goodman (1985):
+
+* DOF order ``x, y, z, rx, ry, rz`` of the C.G., metres and radians;
+* ``M = blockdiag(m I3, J)`` with ``J`` exactly as given (products of inertia included);
+* a mount's local axes (compression, lateral, fore/aft) start parallel to body X, Y, Z and
+  are turned by theta_X about body X, then theta_Y about body Y, then theta_Z about body Z
+  (fixed axes): ``R = Rz Ry Rx``;
+* the deflection at a mount at ``r`` (relative to the C.G.) is ``d = [I3, -skew(r)] x``
+  and ``K = sum T^T R diag(kc, kl, kf) R^T T``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from mountopt.model.backend import CasadiOps, NumpyOps, ops_for
+
+__all__ = [
+    "DEG",
+    "angles_from_rotation",
+    "mass_matrix",
+    "mount_stiffness_matrix",
+    "mount_transform",
+    "rotation_matrix",
+    "skew",
+    "stiffness_matrix",
+]
+
+DEG = math.pi / 180.0
+Ops = NumpyOps | CasadiOps
+
+
+def rotation_matrix(angles_deg: Any, ops: Ops | None = None) -> Any:
+    """Mount rotation ``R = Rz(theta_Z) Ry(theta_Y) Rx(theta_X)`` from angles in degrees.
+
+    The columns of ``R`` are the mount's compression, lateral and fore/aft axes in body
+    coordinates.
+
+    Examples
+    --------
+    >>> rotation_matrix([0.0, -90.0, 0.0])[:, 0].round(12)  # compression axis turns to +Z
+    array([0., 0., 1.])
+    """
+    ops = ops or ops_for(angles_deg)
+    a = angles_deg
+    cx, sx = ops.cos(ops.entry(a, 0) * DEG), ops.sin(ops.entry(a, 0) * DEG)
+    cy, sy = ops.cos(ops.entry(a, 1) * DEG), ops.sin(ops.entry(a, 1) * DEG)
+    cz, sz = ops.cos(ops.entry(a, 2) * DEG), ops.sin(ops.entry(a, 2) * DEG)
+    # Rz @ Ry @ Rx written out, so that batched numpy and CasADi share one expression.
+    return ops.matrix(
+        [
+            [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+            [-sy, cy * sx, cy * cx],
+        ]
+    )
+
+
+def angles_from_rotation(rot: Any) -> np.ndarray:
+    """Angles theta_X, theta_Y, theta_Z (deg) with ``rotation_matrix(angles) == rot``.
+
+    theta_Y is taken in [-90, 90]. At theta_Y = +-90 only theta_Z -+ theta_X is defined;
+    theta_X is then set to 0.
+
+    Examples
+    --------
+    >>> angles_from_rotation(rotation_matrix([10.0, -30.0, 120.0])).round(9)
+    array([ 10., -30., 120.])
+    """
+    r = np.asarray(rot, dtype=float)
+    sy = float(np.clip(-r[2, 0], -1.0, 1.0))
+    ty = math.asin(sy)
+    if math.hypot(r[2, 1], r[2, 2]) > 1e-9:
+        tx = math.atan2(r[2, 1], r[2, 2])
+        tz = math.atan2(r[1, 0], r[0, 0])
+    else:  # gimbal lock: cos(theta_Y) = 0
+        tx = 0.0
+        tz = math.atan2(-r[0, 1], r[1, 1])
+    return np.degrees([tx, ty, tz])
+
+
+def skew(r: Any, ops: Ops | None = None) -> Any:
+    """Cross-product matrix: ``skew(r) @ v == cross(r, v)``."""
+    ops = ops or ops_for(r)
+    x, y, z = (ops.entry(r, i) for i in range(3))
+    zero = 0.0 * x
+    return ops.matrix([[zero, -z, y], [z, zero, -x], [-y, x, zero]])
+
+
+def mount_transform(r: Any, ops: Ops | None = None) -> Any:
+    """``T = [I3, -skew(r)]`` (3x6): body motion to displacement of the point ``r``."""
+    ops = ops or ops_for(r)
+    return ops.block([[ops.eye(3), -skew(r, ops)]])
+
+
+def mount_stiffness_matrix(r: Any, rates: Any, angles_deg: Any, ops: Ops | None = None) -> Any:
+    """6x6 stiffness of one mount at ``r`` (relative to the C.G.) with local rates and angles.
+
+    With ``kg = R diag(rates) R^T`` and ``S = skew(r)``,
+    ``T^T kg T = [[kg, -kg S], [S kg, -S kg S]]``.
+    """
+    ops = ops or ops_for(r, rates, angles_deg)
+    rot = rotation_matrix(angles_deg, ops)
+    kg = rot @ ops.diag(ops.column(rates)) @ ops.transpose(rot)
+    s = skew(r, ops)
+    return ops.block([[kg, -(kg @ s)], [s @ kg, -(s @ kg @ s)]])
+
+
+def stiffness_matrix(
+    positions: Sequence[Any],
+    rates: Sequence[Any],
+    angles_deg: Sequence[Any],
+    cg: Any = (0.0, 0.0, 0.0),
+    ops: Ops | None = None,
+) -> Any:
+    """Stiffness matrix ``K`` (6x6) of all mounts, one entry of each sequence per mount.
+
+    ``positions`` are mount points in the problem's axes; ``cg`` is subtracted to give the
+    arm ``r``. With numpy, every entry may carry leading batch dimensions.
+    """
+    ops = ops or ops_for(*positions, *rates, *angles_deg, cg)
+    total = None
+    cg_col = ops.column(cg)
+    for p, k, a in zip(positions, rates, angles_deg, strict=True):
+        r = ops.column(p) - cg_col
+        km = mount_stiffness_matrix(r, k, a, ops)
+        total = km if total is None else total + km
+    if total is None:
+        raise ValueError("stiffness_matrix needs at least one mount")
+    return total
+
+
+def mass_matrix(mass: float, inertia: Any) -> np.ndarray:
+    """``M = blockdiag(m I3, J)`` (6x6) with the inertia matrix ``J`` about the C.G."""
+    out = np.zeros((6, 6))
+    out[:3, :3] = mass * np.eye(3)
+    out[3:, 3:] = np.asarray(inertia, dtype=float)
+    return out

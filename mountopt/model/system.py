@@ -1,0 +1,260 @@
+"""The rigid body, its mounts and the system they form (plain, immutable data).
+
+These classes only hold and validate numbers; the physics lives in
+:mod:`mountopt.model.assembly`, the analysis in :mod:`mountopt.analysis`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mountopt.errors import InvalidSystemError
+from mountopt.model.assembly import mass_matrix, stiffness_matrix
+from mountopt.model.validate import number as _number
+from mountopt.model.validate import vector as _vector
+
+__all__ = ["DOF_LABELS", "DOF_NAMES", "MOUNT_AXES", "Body", "Mount", "MountSystem"]
+
+#: Degree-of-freedom labels, in the order of every 6-vector and 6x6 matrix.
+DOF_LABELS = ("x", "y", "z", "rx", "ry", "rz")
+#: Readable names of the DOF, as a vibration engineer says them.
+DOF_NAMES = {
+    "x": "fore/aft (x)",
+    "y": "lateral (y)",
+    "z": "bounce (z)",
+    "rx": "roll (rx)",
+    "ry": "pitch (ry)",
+    "rz": "yaw (rz)",
+}
+#: A mount's local axes, in the order of its three rates.
+MOUNT_AXES = ("compression", "lateral", "fore_aft")
+
+Vector3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Body:
+    """The rigid body: mass (kg), inertia about the C.G. (kg m^2), C.G. (m), gravity (m/s^2).
+
+    Parameters
+    ----------
+    mass : float
+        Mass in kg, positive.
+    inertia : 3x3 array_like
+        Inertia matrix about the C.G. in body axes, symmetric positive definite. It enters
+        ``M`` exactly as written (products of inertia with their signs as given).
+    cg : 3-vector, optional
+        C.G. position in the axes of the mount positions; default the origin.
+    gravity : 3-vector, optional
+        Gravitational acceleration in body axes, for static deflection; default
+        ``(0, 0, -9.81)``.
+    dimensions : 3-vector, optional
+        Box size (m) for drawing; if omitted, plots size a box from the inertia.
+
+    Examples
+    --------
+    >>> Body(10.0, [[1, 0, 0], [0, 2, 0], [0, 0, 3]]).mass
+    10.0
+    """
+
+    mass: float
+    inertia: tuple[Vector3, Vector3, Vector3]
+    cg: Vector3 = (0.0, 0.0, 0.0)
+    gravity: Vector3 = (0.0, 0.0, -9.81)
+    dimensions: Vector3 | None = None
+
+    def __post_init__(self) -> None:
+        mass = _number("body.mass", self.mass)
+        if mass <= 0:
+            raise InvalidSystemError("body.mass", f"must be positive, got {mass}")
+        rows = self.inertia
+        if isinstance(rows, np.ndarray):
+            rows = rows.tolist()
+        if isinstance(rows, str | bytes) or not isinstance(rows, Iterable):
+            raise InvalidSystemError("body.inertia", "expected a 3x3 matrix (3 lists of 3)")
+        rows = list(rows)
+        if len(rows) != 3:
+            raise InvalidSystemError("body.inertia", f"expected 3 rows, got {len(rows)}")
+        inertia = tuple(_vector(f"body.inertia[{i}]", r) for i, r in enumerate(rows))
+        j = np.array(inertia)
+        scale = max(np.abs(j).max(), 1e-300)
+        if np.abs(j - j.T).max() > 1e-9 * scale:
+            raise InvalidSystemError("body.inertia", "must be symmetric")
+        eig = np.linalg.eigvalsh(j)
+        if eig[0] <= 1e-12 * scale:
+            raise InvalidSystemError(
+                "body.inertia",
+                f"must be positive definite (smallest principal moment {eig[0]:.6g} kg m^2)",
+            )
+        object.__setattr__(self, "mass", mass)
+        object.__setattr__(self, "inertia", inertia)
+        object.__setattr__(self, "cg", _vector("body.cg", self.cg))
+        object.__setattr__(self, "gravity", _vector("body.gravity", self.gravity))
+        if self.dimensions is not None:
+            dims = _vector("body.dimensions", self.dimensions)
+            if min(dims) <= 0:
+                raise InvalidSystemError("body.dimensions", "must be positive")
+            object.__setattr__(self, "dimensions", dims)
+
+    @property
+    def inertia_matrix(self) -> np.ndarray:
+        """The inertia matrix as a 3x3 array."""
+        return np.array(self.inertia)
+
+    def mass_matrix(self) -> np.ndarray:
+        """``M = blockdiag(m I3, J)`` (6x6)."""
+        return mass_matrix(self.mass, self.inertia)
+
+
+@dataclass(frozen=True)
+class Mount:
+    """A linear mount: three principal rates along its turned local axes.
+
+    Parameters
+    ----------
+    name : str
+        Unique name within the system.
+    position : 3-vector
+        Attachment point in m, same axes as the body's C.G.
+    stiffness : 3-vector
+        Rates in N/m along the local compression, lateral and fore/aft axes; non-negative,
+        not all zero.
+    orientation : 3-vector
+        theta_X, theta_Y, theta_Z in degrees: the local axes start parallel to body X, Y, Z
+        and are turned about body X, then body Y, then body Z (fixed axes).
+    """
+
+    name: str
+    position: Vector3
+    stiffness: Vector3
+    orientation: Vector3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        key = "mount"  # the problem-file loader rewrites this to mounts[i]
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise InvalidSystemError(
+                f"{key}.name", f"expected a non-empty string, got {self.name!r}"
+            )
+        object.__setattr__(self, "position", _vector(f"{key}.position", self.position))
+        rates = _vector(f"{key}.stiffness", self.stiffness)
+        for axis, k in zip(MOUNT_AXES, rates, strict=True):
+            if k < 0:
+                raise InvalidSystemError(
+                    f"{key}.stiffness", f"{axis} rate must not be negative, got {k}"
+                )
+        if max(rates) == 0:
+            raise InvalidSystemError(f"{key}.stiffness", "all three rates are zero")
+        object.__setattr__(self, "stiffness", rates)
+        object.__setattr__(self, "orientation", _vector(f"{key}.orientation", self.orientation))
+
+    def replace(self, **changes: Any) -> Mount:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class MountSystem:
+    """A rigid body on compliant mounts, with its provenance.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> system = load_problem("v6_diesel")
+    >>> [m.name for m in system.mounts]
+    ['1', '2', '3', '4']
+    """
+
+    body: Body
+    mounts: tuple[Mount, ...]
+    name: str = "system"
+    title: str = ""
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.body, Body):
+            raise InvalidSystemError("body", f"expected a Body, got {type(self.body).__name__}")
+        mounts = tuple(self.mounts)
+        if not mounts:
+            raise InvalidSystemError("mounts", "no mounts: at least one [[mounts]] is needed")
+        seen: dict[str, int] = {}
+        for i, m in enumerate(mounts):
+            if not isinstance(m, Mount):
+                raise InvalidSystemError(f"mounts[{i}]", "expected a Mount")
+            if m.name in seen:
+                raise InvalidSystemError(
+                    f"mounts[{i}].name",
+                    f"duplicate mount name {m.name!r} (also mounts[{seen[m.name]}])",
+                )
+            seen[m.name] = i
+        object.__setattr__(self, "mounts", mounts)
+        for key in ("name", "title", "source"):
+            if not isinstance(getattr(self, key), str):
+                raise InvalidSystemError(key, "expected a string")
+
+    # --- arrays of the design, one row per mount -------------------------------------
+    @property
+    def mount_names(self) -> tuple[str, ...]:
+        return tuple(m.name for m in self.mounts)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Mount positions, shape ``(n_mounts, 3)``, m."""
+        return np.array([m.position for m in self.mounts])
+
+    @property
+    def rates(self) -> np.ndarray:
+        """Mount rates (compression, lateral, fore/aft), shape ``(n_mounts, 3)``, N/m."""
+        return np.array([m.stiffness for m in self.mounts])
+
+    @property
+    def orientations(self) -> np.ndarray:
+        """Mount angles theta_X, theta_Y, theta_Z, shape ``(n_mounts, 3)``, degrees."""
+        return np.array([m.orientation for m in self.mounts])
+
+    def mount(self, name: str) -> Mount:
+        """The mount called ``name``."""
+        for m in self.mounts:
+            if m.name == name:
+                return m
+        from mountopt.errors import did_you_mean
+
+        raise KeyError(f"no mount {name!r}" + did_you_mean(name, self.mount_names))
+
+    # --- matrices ----------------------------------------------------------------------
+    def mass_matrix(self) -> np.ndarray:
+        """``M`` (6x6), kg and kg m^2."""
+        return self.body.mass_matrix()
+
+    def stiffness_matrix(self) -> np.ndarray:
+        """``K`` (6x6), N/m, N/rad and N m/rad."""
+        return stiffness_matrix(self.positions, self.rates, self.orientations, self.body.cg)
+
+    # --- derived designs ---------------------------------------------------------------
+    def with_design(
+        self,
+        positions: Sequence[Sequence[float]] | np.ndarray | None = None,
+        rates: Sequence[Sequence[float]] | np.ndarray | None = None,
+        orientations: Sequence[Sequence[float]] | np.ndarray | None = None,
+        **meta: str,
+    ) -> MountSystem:
+        """A copy with new mount positions, rates and/or angles (arrays ``(n_mounts, 3)``)."""
+        new = []
+        for i, m in enumerate(self.mounts):
+            changes: dict[str, Any] = {}
+            if positions is not None:
+                changes["position"] = tuple(np.asarray(positions, dtype=float)[i])
+            if rates is not None:
+                changes["stiffness"] = tuple(np.asarray(rates, dtype=float)[i])
+            if orientations is not None:
+                changes["orientation"] = tuple(np.asarray(orientations, dtype=float)[i])
+            new.append(dataclasses.replace(m, **changes))
+        return dataclasses.replace(self, mounts=tuple(new), **meta)
+
+    def replace(self, **changes: Any) -> MountSystem:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)

@@ -1,0 +1,1 @@
+"""Problem files shipped with mountopt (installed as the package data ``mountopt.problems``)."""
