@@ -9,7 +9,6 @@ import pytest
 import mountopt
 
 
-
 def modules():
     for info in pkgutil.walk_packages(mountopt.__path__, "mountopt."):
         yield info.name
