@@ -20,17 +20,26 @@ EXIT_FAILED = 1  # the command ran but its result is not a success (e.g. a faile
 EXIT_USAGE = 2
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``mountopt: error: ...``), exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from mountopt import __version__
-    from mountopt.cli import analyze, problems
+    from mountopt.cli import analyze, optimize, problems
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="mountopt",
         description="Design of vibration isolation systems: a rigid body on compliant mounts.",
     )
     parser.add_argument("--version", action="version", version=f"mountopt {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (analyze, problems):
+    sub = parser.add_subparsers(
+        dest="command", metavar="COMMAND", required=True, parser_class=_Parser
+    )
+    for module in (analyze, optimize, problems):
         module.add_parser(sub)
     return parser
 

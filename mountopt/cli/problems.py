@@ -17,7 +17,9 @@ def run(args: argparse.Namespace) -> int:
     from mountopt.io.problem_file import load_problem
     from mountopt.io.registry import shipped_problems
 
-    for name, path in shipped_problems().items():
+    problems = shipped_problems()
+    width = max((len(n) for n in problems), default=0) + 2
+    for name, path in problems.items():
         title = load_problem(path).title
-        print(f"{name:24s} {title}" + (f"\n{'':24s} {path}" if args.paths else ""))
+        print(f"{name:{width}s}{title}" + (f"\n{'':{width}s}{path}" if args.paths else ""))
     return 0

@@ -1,0 +1,81 @@
+"""Sensitivities of the natural frequencies to every design parameter, by CasADi AD.
+
+For a simple eigenvalue of the symmetric ``A(p) = L^-1 K(p) L^-T``,
+``d lambda_i / d p_j = v_i^T (dA / d p_j) v_i`` (``v_i`` unit eigenvectors); ``dA/dp`` comes
+from CasADi's automatic differentiation of the same M/K assembly the analysis uses, and
+``d f / d lambda = 1 / (8 pi^2 f)``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from mountopt.errors import MountoptWarning
+from mountopt.model.system import MountSystem
+from mountopt.optimize.design import GROUPS, DesignSpace
+
+__all__ = ["SENSITIVITY_UNITS", "frequency_sensitivities"]
+
+SENSITIVITY_UNITS = {
+    "position": "Hz/m",
+    "stiffness": "Hz per unit rate factor (1.0 = +100 %)",
+    "orientation": "Hz/deg",
+}
+
+
+def frequency_sensitivities(
+    system: MountSystem,
+    vary: Sequence[str] = GROUPS,
+    mounts: Sequence[str] | None = None,
+) -> pd.DataFrame:
+    """``d f_i / d p_j`` for every design parameter ``p_j`` at the design ``system``.
+
+    Returns a DataFrame indexed by ``(mount, group, parameter)``, with a ``unit`` column
+    (Hz/m, Hz per rate factor, Hz/deg) and one column per mode ``1..6`` (ascending
+    frequency). Stiffness parameters are the common factor of a mount's three rates.
+    Repeated frequencies have no derivative; a warning says so.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> sens = frequency_sensitivities(load_problem("v6_diesel"), vary=["stiffness"])
+    >>> sens.shape
+    (4, 7)
+    """
+    import casadi as ca
+
+    unit_scales = {g: 1.0 for g in GROUPS}
+    space = DesignSpace(system, vary=tuple(vary), mounts=mounts, scales=unit_scales)
+    E = ca.SX.sym("p", space.size)
+    Linv = np.linalg.inv(np.linalg.cholesky(system.mass_matrix()))
+    A = ca.DM(Linv) @ space.stiffness_matrix(E) @ ca.DM(Linv).T
+    jac = ca.Function("dA", [E], [ca.jacobian(ca.vec(A), E)])
+    a0 = Linv @ system.stiffness_matrix() @ Linv.T
+    lam, v = np.linalg.eigh(0.5 * (a0 + a0.T))
+    gaps = np.diff(lam) / max(float(lam.max()), 1e-300)
+    if np.any(gaps < 1e-8):
+        warnings.warn(
+            "repeated natural frequencies: their sensitivities are not defined",
+            MountoptWarning,
+            stacklevel=2,
+        )
+    dA = np.array(jac(np.zeros(space.size)))  # (36, n), column-major vec
+    n = space.size
+    dlam = np.empty((n, 6))
+    for j in range(n):
+        dAj = dA[:, j].reshape(6, 6, order="F")
+        dlam[j] = np.einsum("ki,kl,li->i", v, dAj, v)
+    f = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * math.pi)
+    df = dlam / (8.0 * math.pi**2 * f)
+    index = pd.MultiIndex.from_tuples(
+        [(p.mount, p.group, p.name) for p in space.parameters],
+        names=["mount", "group", "parameter"],
+    )
+    out = pd.DataFrame(df, index=index, columns=pd.Index(range(1, 7), name="mode"))
+    out.insert(0, "unit", [SENSITIVITY_UNITS[p.group] for p in space.parameters])
+    return out
