@@ -307,3 +307,24 @@ def test_bad_options(v6, kwargs, match):
 def test_bad_band(v6, band):
     with pytest.raises(DesignError, match="band"):
         optimize(v6, band)
+
+
+def test_ctrl_c_during_solves_raises_keyboard_interrupt(v6):
+    """CasADi would turn Ctrl-C into one failed solve and go on; mountopt stops."""
+    import os
+    import signal
+    import threading
+
+    redesign = Redesign(v6, "penalty")
+
+    def many_solves():
+        for _ in range(100_000):
+            redesign.solve(BAND)
+
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            many_solves()
+    finally:
+        timer.cancel()

@@ -30,8 +30,8 @@ def _group_values(pairs: list[str] | None, option: str) -> dict[str, float] | No
     return out
 
 
-def add_design_arguments(p: argparse.ArgumentParser) -> None:
-    """Options shared by ``optimize`` and ``sweep``: band, design space, variant, starts."""
+def add_design_arguments(p: argparse.ArgumentParser, *, variant: bool = True) -> None:
+    """Options shared by ``optimize`` and ``sweep``: band, design space, starts."""
     p.add_argument("problem", help="problem file path or shipped problem name")
     p.add_argument(
         "--band",
@@ -96,7 +96,10 @@ def add_design_arguments(p: argparse.ArgumentParser) -> None:
         help="multistart: the original design, then N-1 seeded random starts (default 1)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
-    p.add_argument("--verbose", action="store_true", help="show IPOPT's banner and iteration log")
+    if variant:
+        p.add_argument(
+            "--verbose", action="store_true", help="show IPOPT's banner and iteration log"
+        )
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -125,12 +128,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def design_kwargs(args: argparse.Namespace) -> dict:
-    """Keyword arguments of :func:`mountopt.optimize.optimize` from the shared options."""
+    """Keyword arguments shared by :func:`~mountopt.optimize.optimize` and ``sweep``."""
     from mountopt.optimize.solve import check_band
 
     check_band(args.band)
     return {
-        "variant": args.variant,
         "vary": args.vary,
         "mounts": args.mounts,
         "deadband": args.deadband,
@@ -138,7 +140,6 @@ def design_kwargs(args: argparse.Namespace) -> dict:
         "bounds": _group_values(args.bound, "--bound"),
         "margin": args.margin,
         "objective": args.objective,
-        "verbose": args.verbose,
     }
 
 
@@ -236,6 +237,8 @@ def run(args: argparse.Namespace) -> int:
         starts=args.starts,
         seed=args.seed,
         raise_on_failure=False,
+        variant=args.variant,
+        verbose=args.verbose,
         **kwargs,
     )
     notes = []

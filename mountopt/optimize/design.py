@@ -47,7 +47,7 @@ MIN_STIFFNESS_FACTOR = 0.05
 
 _COMPONENTS = {
     "position": ("x", "y", "z"),
-    "stiffness": ("scale",),
+    "stiffness": ("factor",),
     "orientation": ("theta_x", "theta_y", "theta_z"),
 }
 

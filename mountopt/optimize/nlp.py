@@ -20,7 +20,10 @@ and the variable bounds are per solve, so one build serves a whole sweep.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -50,6 +53,7 @@ TWO_PI = 2.0 * math.pi
 #: clear-band keeps frequencies this far (Hz) beyond ``band +- margin``, so that the
 #: independent eigh check of the final design holds strictly, not just to IPOPT's tolerance.
 CLEARANCE_GUARD_HZ = 1e-3
+MU_FLOOR = 1e-6
 
 
 def default_ipopt_options() -> dict[str, Any]:
@@ -76,6 +80,31 @@ def frequency_scale(system_frequencies_hz: Sequence[float]) -> float:
     f = np.asarray(system_frequencies_hz, dtype=float)
     f_ref = float(np.exp(np.mean(np.log(np.clip(f, 1e-3, None)))))
     return (TWO_PI * f_ref) ** 2
+
+
+@contextlib.contextmanager
+def _ctrl_c_after_solve():
+    """Let Ctrl-C stop the program, not just the solve.
+
+    CasADi turns a KeyboardInterrupt during IPOPT into a failed solve
+    (``NonIpopt_Exception_Thrown``) and carries on. Here a SIGINT during the solve only sets
+    a flag; once IPOPT returns, KeyboardInterrupt is raised as the user expects.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    hit: list[int] = []
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is not signal.default_int_handler:  # someone else handles SIGINT: leave it
+        yield
+        return
+    signal.signal(signal.SIGINT, lambda signum, frame: hit.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if hit:
+        raise KeyboardInterrupt
 
 
 def _triu(m: Any) -> Any:
@@ -111,10 +140,17 @@ class EigenBlock:
         return ca.vertcat(orth, eig)
 
     def frequencies(self) -> Any:
-        """Natural frequencies (Hz) of the block as an expression (ordered as ``mu``)."""
+        """Natural frequencies (Hz) of the block as an expression (ordered as ``mu``).
+
+        While IPOPT iterates, ``mu`` is a free variable and may pass zero; a smooth positive
+        floor ``(mu + sqrt(mu^2 + d^2)) / 2`` (``d = 1e-6``) keeps ``sqrt`` and its
+        derivatives finite. For real eigenvalues (``mu`` ~ 0.1-10) it changes ``f`` by
+        ~1e-13 relative; the final check uses eigh anyway.
+        """
         import casadi as ca
 
-        return ca.sqrt(self.scale * ca.fmax(self.mu, 0.0)) / TWO_PI
+        floor = 0.5 * (self.mu + ca.sqrt(self.mu**2 + MU_FLOOR**2))
+        return ca.sqrt(self.scale * floor) / TWO_PI
 
     def start(self, E0: np.ndarray, p: np.ndarray) -> np.ndarray:
         a = np.array(self.A_function(E0, p))
@@ -134,6 +170,7 @@ class NLPContext:
         chol = np.linalg.cholesky(space.system.mass_matrix())
         self.Linv = np.linalg.inv(chol)
         self.blocks: list[EigenBlock] = []
+        self.size: Any = None  # S(E), set by RedesignNLP before constraints are built
         self._params: dict[str, tuple[Any, float]] = {}
 
     def parameter(self, name: str, default: float = 0.0) -> Any:
@@ -300,9 +337,10 @@ class RedesignNLP:
         ctx.parameter("margin", 0.0)
 
         slack = ca.SX.sym("t", n) if self.deadband else ca.SX(0, 1)
+        size = ca.sumsqr(slack) if self.deadband else ca.sumsqr(E)
+        ctx.size = size  # S(E), for constraints on the size of change
         # penalty: epigraph variables z_i >= max(p(f_i), 0), F = 2 sum z_i^2 (see band_bump)
         bump = ca.SX.sym("z", 6) if variant == "penalty" else ca.SX(0, 1)
-        size = ca.sumsqr(slack) if self.deadband else ca.sumsqr(E)
 
         g_parts: list[Any] = []
         lbg: list[float] = []
@@ -409,7 +447,8 @@ class RedesignNLP:
         lbx[:n], ubx[:n] = lower, upper
         lbx[n : n + self._n_slack + self._n_bump] = 0.0
         t0 = time.perf_counter()
-        sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg)
+        with _ctrl_c_after_solve():
+            sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg)
         elapsed = time.perf_counter() - t0
         stats = self.solver.stats()
         x = np.array(sol["x"]).ravel()

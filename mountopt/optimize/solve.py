@@ -195,7 +195,7 @@ class Redesign:
         for con in self.constraints:
             check = getattr(con, "check", None)
             if check is not None:
-                msg = check(system, values)
+                msg = check(system, raw.E, values)
                 if msg:
                     violations.append(msg)
         if self.variant == "clear-band":
@@ -377,7 +377,7 @@ class Redesign:
             return_status=chosen.raw.return_status,
             best_start=best,
             starts=table,
-            constraints=self._constraint_report(final, values),
+            constraints=self._constraint_report(final, E, values),
         )
         if result.status == st.OPTIMAL_INACCURATE:
             warnings.warn(
@@ -389,12 +389,14 @@ class Redesign:
             raise SolverError(f"redesign failed ({result.status}): {message}", result)
         return result
 
-    def _constraint_report(self, system: MountSystem, values: Mapping[str, float]) -> pd.DataFrame:
+    def _constraint_report(
+        self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
+    ) -> pd.DataFrame:
         rows = []
         for con in self.constraints:
             report = getattr(con, "report", None)
             if report is not None:
-                rows.extend(report(system, values))
+                rows.extend(report(system, E, values))
         return pd.DataFrame(rows)
 
     def _message(self, status: str, c: _Checked, band, margin, n_starts: int, n_ok: int) -> str:

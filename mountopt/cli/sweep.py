@@ -1,0 +1,134 @@
+"""``mountopt sweep`` (trade-off studies to CSV) and ``mountopt pick`` (a row to a problem file)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from mountopt.cli.optimize import add_design_arguments, design_kwargs
+
+__all__ = ["add_parser", "run", "run_pick"]
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="trade-off sweep (weights, epsilon-constraint or clearance) to CSV",
+        description="Run a sweep of independent redesigns; rows are written to the CSV as they "
+        "finish, a FILE.meta.json beside it records what reproduces it.",
+    )
+    add_design_arguments(p, variant=False)
+    p.add_argument(
+        "--kind",
+        default="weights",
+        help="weights (b/a log-spaced), epsilon (min F with S <= eps) or clearance "
+        "(smallest change per margin); default weights",
+    )
+    p.add_argument("--points", type=int, default=25, help="grid points (default 25)")
+    p.add_argument(
+        "--range",
+        nargs=2,
+        type=float,
+        metavar=("LO", "HI"),
+        dest="value_range",
+        help="range of the swept value (weights: b/a, default 1e-4 1e2; epsilon: "
+        "limit, default 0 to 1.25 x the change that clears the band; clearance: "
+        "margin in Hz, default 0 2)",
+    )
+    p.add_argument(
+        "--epsilon-on",
+        default="S",
+        help="epsilon sweeps: limit S (default) or the |change| of one group",
+    )
+    p.add_argument(
+        "--weights",
+        nargs=2,
+        type=float,
+        default=(1.0, 0.01),
+        metavar=("A", "B"),
+        help="weights a and b (weights sweeps keep a and vary b = ratio * a)",
+    )
+    p.add_argument(
+        "--continuation",
+        action="store_true",
+        help="start each point from the previous one (serial; default independent starts)",
+    )
+    p.add_argument("--out", required=True, metavar="FILE.csv", help="the sweep table")
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--resume", action="store_true", help="complete the missing points of FILE.csv")
+    p.add_argument("--force", action="store_true", help="replace an existing FILE.csv")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=run)
+
+    q = sub.add_parser("pick", help="write one row of a sweep CSV as a problem file")
+    q.add_argument("table", metavar="FILE.csv", help="a sweep table (with its .meta.json)")
+    q.add_argument("--point", type=int, required=True, help="the row's point number")
+    q.add_argument("--out", required=True, metavar="NEW.toml")
+    q.add_argument("--force", action="store_true", help="overwrite NEW.toml")
+    q.set_defaults(run=run_pick)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mountopt.io.problem_file import load_problem
+    from mountopt.studies.sweep import sweep
+
+    kwargs = design_kwargs(args)
+    system = load_problem(args.problem)
+    jobs = 1 if args.continuation and args.jobs is None else args.jobs
+    try:
+        result = sweep(
+            system,
+            args.band,
+            args.kind,
+            points=args.points,
+            value_range=args.value_range,
+            starts=args.starts,
+            seed=args.seed,
+            weights=args.weights,
+            epsilon_on=args.epsilon_on,
+            continuation=args.continuation,
+            out=args.out,
+            resume=args.resume,
+            force=args.force,
+            jobs=jobs,
+            progress=False if args.quiet else None,
+            **kwargs,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"\ninterrupted: the completed points are in {args.out}; "
+            "run the same command with --resume to finish",
+            file=sys.stderr,
+        )
+        return 130
+    t = result.table
+    n_ok = int(t["success"].astype(str).str.lower().eq("true").sum())
+    n_par = int(t["pareto"].astype(str).str.lower().eq("true").sum())
+    print(f"{len(t)} points ({n_ok} successful, {n_par} on the Pareto front) -> {args.out}")
+    cols = [result.spec.parameter, "F", "S", "n_in_band", "status"]
+    front = result.pareto
+    if not front.empty:
+        shown = front.iloc[
+            np.unique(np.linspace(0, len(front) - 1, min(len(front), 12)).round().astype(int))
+        ]
+        note = "" if len(shown) == len(front) else f" ({len(shown)} of {len(front)} rows shown)"
+        print(f"Pareto front, by increasing size of change{note}:")
+        print(shown[["point", *cols]].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    return 0
+
+
+def run_pick(args: argparse.Namespace) -> int:
+    from mountopt.io.problem_file import save_problem
+    from mountopt.studies.sweep import load_sweep
+
+    system = load_sweep(args.table).system(args.point)
+    save_problem(
+        system,
+        args.out,
+        overwrite=args.force,
+        header=f"Point {args.point} of the sweep {args.table}",
+    )
+    print(f"wrote {args.out}")
+    return 0

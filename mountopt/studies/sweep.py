@@ -1,0 +1,383 @@
+"""Trade-off studies: weighted-sum, epsilon-constraint and clearance sweeps.
+
+Every point is an independent solve from the start design (multistart if asked), run in
+worker processes or on any :class:`concurrent.futures.Executor` (e.g. a Dask cluster's
+``client.get_executor()``). Rows are written to the CSV as they finish; an interrupted sweep
+keeps every completed point, and ``resume=True`` completes only the missing ones. When all
+points are done the table is rewritten, sorted by point, with the ``pareto`` column filled.
+Beside ``FILE.csv`` a ``FILE.meta.json`` records what reproduces it.
+
+Worker processes are started with ``spawn``: a script that calls :func:`sweep` with
+``jobs > 1`` needs the usual ``if __name__ == "__main__":`` guard.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import datetime as _dt
+import json
+import os
+import platform
+from collections.abc import Mapping, Sequence
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from mountopt.errors import DesignError
+from mountopt.model.system import MountSystem
+from mountopt.optimize.design import GROUPS
+from mountopt.studies.progress import Progress
+from mountopt.studies.spec import KINDS, SweepSpec, default_grid
+from mountopt.studies.table import RowWriter, add_pareto, columns_for, read_rows, write_table
+from mountopt.studies.worker import run_point, solve_point
+
+__all__ = ["SweepResult", "load_sweep", "metadata_path", "row_system", "sweep"]
+
+
+def metadata_path(csv_path: str | os.PathLike[str]) -> Path:
+    """``results.csv`` -> ``results.meta.json``."""
+    p = Path(csv_path)
+    return p.with_name(p.stem + ".meta.json")
+
+
+def _versions() -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": platform.python_version()}
+    for pkg in ("mountopt", "casadi", "numpy", "scipy", "pandas"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "unknown"
+    return out
+
+
+def _metadata(spec: SweepSpec) -> dict[str, Any]:
+    return {
+        "what": "mountopt sweep",
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "problem": spec.problem_name,
+        "problem_sha256": spec.problem_sha256,
+        "kind": spec.kind,
+        "sweep_parameter": spec.parameter,
+        "variant": spec.variant,
+        "band_hz": list(spec.band),
+        "grid": list(spec.grid),
+        "vary": list(spec.vary),
+        "mounts": spec.mounts,
+        "scales": spec.scales,
+        "bounds": spec.bounds,
+        "seed": spec.seed,
+        "starts": spec.starts,
+        "versions": _versions(),
+        "spec": spec.to_dict(),
+    }
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    """A finished (or loaded) sweep: the table and the spec that made it."""
+
+    table: pd.DataFrame
+    spec: SweepSpec
+    path: Path | None = None
+
+    def to_dataframe(self) -> pd.DataFrame:
+        return self.table.copy()
+
+    @property
+    def pareto(self) -> pd.DataFrame:
+        """The non-dominated rows, by increasing S."""
+        mask = self.table["pareto"].astype(str).str.lower().eq("true")
+        return self.table[mask].sort_values("S")
+
+    def system(self, point: int) -> MountSystem:
+        """The design of one row, as a system (write it with ``save_problem``)."""
+        row = self.table.loc[self.table["point"] == point]
+        if row.empty:
+            raise DesignError(
+                f"no point {point} in this sweep "
+                f"(points {self.table['point'].min()}..{self.table['point'].max()})"
+            )
+        return row_system(row.iloc[0], self.spec)
+
+
+def row_system(row: Mapping[str, Any] | pd.Series, spec: SweepSpec) -> MountSystem:
+    """Turn a sweep row back into a :class:`MountSystem` (the start design plus its values)."""
+    from mountopt.optimize.design import DesignSpace
+
+    base = spec.system()
+    space = DesignSpace(base, vary=spec.vary, mounts=spec.mounts, scales=spec.scales or None)
+    E = np.zeros(space.size)
+    for j, p in enumerate(space.parameters):
+        value = float(row[p.label])
+        E[j] = ((value - 1.0) if p.group == "stiffness" else (value - p.initial)) / p.scale
+    point = int(row["point"])
+    return space.system_at(
+        E,
+        name=f"{base.name}_{spec.kind}_{point}",
+        title=f"{base.title} - {spec.kind} sweep point {point}",
+    )
+
+
+def load_sweep(csv_path: str | os.PathLike[str]) -> SweepResult:
+    """Read a sweep CSV and its metadata file."""
+    path = Path(csv_path)
+    meta_file = metadata_path(path)
+    if not path.exists():
+        raise DesignError(f"{path}: no such sweep table")
+    if not meta_file.exists():
+        raise DesignError(f"{meta_file}: missing; it is written beside the CSV by mountopt sweep")
+    meta = json.loads(meta_file.read_text(encoding="utf-8"))
+    spec = SweepSpec.from_dict(meta["spec"])
+    return SweepResult(read_rows(path), spec, path)
+
+
+def _epsilon_max(
+    system: MountSystem, band: tuple[float, float], common: Mapping[str, Any], epsilon_on: str
+) -> float:
+    """Upper end of an epsilon grid: 1.25 x the change that clears the band (or the best F)."""
+    from mountopt.optimize.solve import Redesign
+
+    redesign = Redesign(
+        system,
+        "clear-band",
+        vary=common["vary"],
+        mounts=common["mounts"],
+        scales=common["scales"],
+        bounds=common["bounds"],
+    )
+    r = redesign.solve(band, starts=common["starts"], seed=common["seed"], raise_on_failure=False)
+    if epsilon_on == "S":
+        base = float(np.sum(np.asarray(r.E) ** 2)) if common["deadband"] == 0 else r.S
+    else:
+        base = r.largest_changes.get(epsilon_on, 0.0)
+    return 1.25 * base if base > 0 else 1.0
+
+
+def sweep(
+    system: MountSystem,
+    band: Sequence[float],
+    kind: str = "weights",
+    *,
+    points: int = 25,
+    grid: Sequence[float] | None = None,
+    value_range: Sequence[float] | None = None,
+    vary: Sequence[str] = GROUPS,
+    mounts: Sequence[str] | None = None,
+    scales: Mapping[str, float] | None = None,
+    bounds: Mapping[str, float] | None = None,
+    starts: int = 1,
+    seed: int = 0,
+    weights: Sequence[float] = (1.0, 0.01),
+    deadband: float = 0.0,
+    margin: float = 0.0,
+    objective: str = "sum_squares",
+    epsilon_on: str = "S",
+    continuation: bool = False,
+    out: str | os.PathLike[str] | None = None,
+    resume: bool = False,
+    force: bool = False,
+    jobs: int | None = 1,
+    executor: cf.Executor | None = None,
+    progress: bool | None = None,
+) -> SweepResult:
+    """Run a trade-off sweep; one row per grid point.
+
+    Parameters
+    ----------
+    system, band
+        Start design and undesirable band (Hz).
+    kind : {"weights", "epsilon", "clearance"}
+        ``weights``: the paper's penalty with ``b/a`` over a log-spaced grid (``a`` fixed).
+        ``epsilon``: minimise ``F`` subject to ``S <= eps`` (``epsilon_on="S"``) or to
+        ``|change| <= eps`` of one group (``epsilon_on="orientation"`` etc.), eps from 0 to
+        1.25 x the change that clears the band. ``clearance``: the smallest change that
+        clears the band with a margin, over margins (Hz, default 0-2).
+    points, grid, value_range
+        Grid size, an explicit grid, or the range of the default grid.
+    vary, mounts, scales, bounds, starts, seed, weights, deadband, margin, objective
+        As in :func:`mountopt.optimize.optimize`; every point uses ``starts`` starts.
+    continuation : bool
+        Start each point from the previous point's design (serial only). Off by default:
+        independent cold starts measured better (see the benchmark).
+    out : path, optional
+        CSV written row by row (and ``*.meta.json`` beside it).
+    resume, force
+        Complete the missing points of an existing ``out``, or replace it. Without either,
+        an existing ``out`` is an error.
+    jobs : int or None
+        Worker processes (``None``: one per core; 1: in this process).
+    executor : concurrent.futures.Executor, optional
+        Run points on this executor instead (e.g. ``dask.distributed.Client.get_executor()``).
+    progress : bool, optional
+        Progress bar on stderr (default: only when stderr is a terminal).
+    """
+    from mountopt.io.problem_file import dumps_problem
+    from mountopt.optimize.solve import check_band
+
+    band = check_band(band)
+    if kind not in KINDS:
+        from mountopt.errors import did_you_mean
+
+        raise DesignError(f"unknown sweep kind {kind!r}" + did_you_mean(kind, KINDS))
+    if continuation and (executor is not None or (jobs or os.cpu_count() or 1) > 1):
+        raise DesignError("continuation runs the points in order: use jobs=1 and no executor")
+    if jobs is not None and (not isinstance(jobs, int) or jobs < 1):
+        raise DesignError(f"jobs must be a positive integer, got {jobs!r}")
+    a, b = (float(w) for w in weights)
+    common = {
+        "vary": tuple(vary),
+        "mounts": mounts,
+        "scales": scales,
+        "bounds": bounds,
+        "starts": starts,
+        "seed": seed,
+        "deadband": deadband,
+    }
+    out_path = Path(out) if out is not None else None
+    meta_file = metadata_path(out_path) if out_path else None
+    existing_spec = None
+    if out_path is not None and out_path.exists():
+        if not (resume or force):
+            raise FileExistsError(
+                f"{out_path}: exists; resume it (--resume) or replace it (--force)"
+            )
+        if resume and meta_file.exists():
+            existing_spec = SweepSpec.from_dict(json.loads(meta_file.read_text())["spec"])
+
+    text = dumps_problem(system)
+    if grid is None and kind == "epsilon" and value_range is None and existing_spec is not None:
+        grid = existing_spec.grid  # the automatic epsilon grid the sweep started with
+    if grid is None:
+        eps_max = None
+        if kind == "epsilon" and value_range is None:
+            eps_max = _epsilon_max(system, band, common, epsilon_on)
+        grid = default_grid(kind, points, value_range, eps_max)
+    spec = SweepSpec(
+        problem_text=text,
+        problem_name=system.name,
+        band=band,
+        kind=kind,
+        grid=tuple(grid),
+        vary=tuple(vary),
+        mounts=None if mounts is None else tuple(mounts),
+        scales=dict(scales or {}),
+        bounds=dict(bounds or {}),
+        starts=int(starts),
+        seed=int(seed),
+        a=a,
+        b=b,
+        deadband=float(deadband),
+        margin=float(margin),
+        objective=objective,
+        epsilon_on=epsilon_on,
+        continuation=bool(continuation),
+    )
+    # validate every option before any file is touched, by building once here
+    from mountopt.studies.worker import _redesign
+
+    space = _redesign(spec).space
+    columns = columns_for(space)
+
+    done: set[int] = set()
+    if out_path is not None:
+        if existing_spec is not None:
+            diffs = spec.differences(existing_spec)
+            if diffs:
+                raise DesignError(
+                    f"{meta_file}: cannot resume, the sweep was started with other settings: "
+                    + "; ".join(diffs[:4])
+                    + " (--force starts over)"
+                )
+            done = set(int(p) for p in read_rows(out_path)["point"])
+        elif resume and out_path.exists():
+            raise DesignError(
+                f"{out_path}: cannot resume without its metadata file {meta_file.name} "
+                "(--force starts over)"
+            )
+        else:
+            from mountopt.io.atomic import write_text_atomic
+
+            out_path.parent.mkdir(parents=True, exist_ok=True)
+            write_text_atomic(
+                meta_file, json.dumps(_metadata(spec), indent=2) + "\n", overwrite=True
+            )
+    todo = [i for i in range(len(spec.grid)) if i not in done]
+
+    rows: list[dict[str, Any]] = []
+    bar = Progress(len(todo), enabled=progress)
+    writer = RowWriter(out_path, columns, append=bool(done)) if out_path is not None else None
+    try:
+        for row in _run(spec, todo, jobs, executor):
+            rows.append(row)
+            if writer is not None:
+                writer.write(row)
+            bar.update(bool(row.get("success")))
+    finally:
+        bar.close()
+        if writer is not None:
+            writer.close()
+
+    if out_path is not None:
+        table = read_rows(out_path)
+        table = add_pareto(table)
+        write_table(out_path, table, columns)
+        table = read_rows(out_path)
+    else:
+        table = add_pareto(
+            pd.DataFrame(rows, columns=columns).sort_values("point").reset_index(drop=True)
+        )
+    return SweepResult(table, spec, out_path)
+
+
+def _run(spec: SweepSpec, todo: list[int], jobs: int | None, executor: cf.Executor | None):
+    """Yield rows as points finish."""
+    if not todo:
+        return
+    if executor is None and (jobs == 1 or len(todo) == 1):
+        previous = None
+        for i in todo:
+            row, E = solve_point(spec, i, previous if spec.continuation else None)
+            previous = E if E is not None else previous
+            yield row
+        return
+    spec_json = spec.to_json()
+    own = executor is None
+    if own:
+        import multiprocessing as mp
+
+        n = min(jobs or os.cpu_count() or 1, len(todo))
+        executor = cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"))
+    futures = {executor.submit(run_point, spec_json, i): i for i in todo}
+    try:
+        for fut in cf.as_completed(futures):
+            i = futures[fut]
+            try:
+                yield fut.result()
+            except BrokenProcessPool:
+                # a worker process was killed: that is an interruption, not a result
+                from mountopt.errors import SolverError
+
+                raise SolverError(
+                    "a worker process died; the completed points are kept "
+                    "(--resume retries the rest)"
+                ) from None
+            except Exception as exc:  # the point raised in the worker: still a row
+                yield {
+                    "point": i,
+                    "kind": spec.kind,
+                    spec.parameter: spec.grid[i],
+                    "status": "failed",
+                    "success": False,
+                    "message": f"worker error: {type(exc).__name__}: {exc}"[:500],
+                }
+    finally:
+        if own:
+            for f in futures:
+                f.cancel()
+            executor.shutdown(wait=True, cancel_futures=True)

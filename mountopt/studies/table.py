@@ -1,0 +1,236 @@
+"""The sweep table: its columns, the Pareto flag, and CSV written row by row.
+
+Columns (in this order):
+
+``point``                     index of the grid point (0-based)
+``kind``                      ``weights``, ``epsilon`` or ``clearance``
+``b_over_a``                  weights sweep: the ratio b/a of the point
+``epsilon``                   epsilon sweep: the limit of the point (``S``, or |change| of
+                              the limited group in its units)
+``margin_hz``                 clear-band margin of the point (Hz)
+``a``, ``b``                  weights used
+``F``, ``S``, ``P``           band penalty, size of change, ``a F + b S`` (checked with eigh)
+``n_in_band``                 frequencies strictly inside the band
+``f1_hz`` .. ``f6_hz``        natural frequencies of the final design, ascending
+``max_change_position_m``, ``max_change_stiffness``, ``max_change_orientation_deg``
+                              largest |change| per free group (m, fraction, deg)
+``status``, ``success``       solver status (see :mod:`mountopt.optimize.status`)
+``iterations``, ``solve_time_s``
+``message``                   one line on what happened
+``pareto``                    not dominated in (F, S) among successful rows (clearance
+                              sweeps: in (-margin, S)); empty until the sweep completes
+``<mount>.position.x`` ...    the final value of every design parameter:
+                              ``<mount>.position.{x,y,z}`` (m), ``<mount>.stiffness.factor``
+                              (rates / original rates), ``<mount>.orientation.theta_{x,y,z}``
+                              (deg)
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["BASE_COLUMNS", "columns_for", "parameter_columns", "pareto_mask", "result_row"]
+
+FREQ_COLUMNS = [f"f{k}_hz" for k in range(1, 7)]
+BASE_COLUMNS = [
+    "point",
+    "kind",
+    "b_over_a",
+    "epsilon",
+    "margin_hz",
+    "a",
+    "b",
+    "F",
+    "S",
+    "P",
+    "n_in_band",
+    *FREQ_COLUMNS,
+    "max_change_position_m",
+    "max_change_stiffness",
+    "max_change_orientation_deg",
+    "status",
+    "success",
+    "iterations",
+    "solve_time_s",
+    "message",
+    "pareto",
+]
+_MAX_CHANGE = {
+    "position": "max_change_position_m",
+    "stiffness": "max_change_stiffness",
+    "orientation": "max_change_orientation_deg",
+}
+
+
+def parameter_columns(space: Any) -> list[str]:
+    """Column names of the design parameters' final values."""
+    return [p.label for p in space.parameters]
+
+
+def columns_for(space: Any) -> list[str]:
+    return BASE_COLUMNS + parameter_columns(space)
+
+
+def parameter_values(space: Any, E: np.ndarray) -> dict[str, float]:
+    """Final absolute values: positions (m), stiffness factor, angles (deg)."""
+    out = {}
+    for j, p in enumerate(space.parameters):
+        change = float(E[j]) * p.scale
+        out[p.label] = (1.0 + change) if p.group == "stiffness" else p.initial + change
+    return out
+
+
+def result_row(spec: Any, index: int, settings: Mapping[str, Any], result: Any) -> dict[str, Any]:
+    """A sweep row from an :class:`~mountopt.optimize.result.OptimizationResult`."""
+    row: dict[str, Any] = {
+        "point": index,
+        "kind": spec.kind,
+        "b_over_a": settings["b"] / settings["a"] if spec.kind == "weights" else math.nan,
+        "epsilon": settings["value"] if spec.kind == "epsilon" else math.nan,
+        "margin_hz": settings["margin"],
+        "a": settings["a"],
+        "b": settings["b"],
+        "F": result.F,
+        "S": result.S,
+        "P": result.P,
+        "n_in_band": result.n_in_band,
+        **{c: f for c, f in zip(FREQ_COLUMNS, result.frequencies_hz, strict=True)},
+        "status": result.status,
+        "success": result.success,
+        "iterations": result.iterations,
+        "solve_time_s": result.solve_time_s,
+        "message": result.message,
+        "pareto": None,
+    }
+    for group, col in _MAX_CHANGE.items():
+        row[col] = result.largest_changes.get(group, 0.0)
+    row.update(parameter_values(result.space, result.E))
+    return row
+
+
+#: Differences below this fraction of an objective's range count as ties: two solves of
+#: the same design agree only to the solver's tolerance.
+PARETO_TIE_RTOL = 1e-9
+
+
+def pareto_mask(
+    first: Sequence[float], second: Sequence[float], valid: Sequence[bool]
+) -> np.ndarray:
+    """Rows not dominated when minimising both objectives (invalid rows never are).
+
+    Row j dominates row i if it is no worse in both objectives and better in one, by more
+    than :data:`PARETO_TIE_RTOL` of the objective's range.
+
+    Examples
+    --------
+    >>> pareto_mask([0, 1, 2, 1], [3, 1, 0, 2], [True] * 4).tolist()
+    [True, True, True, False]
+    """
+    f = np.asarray(first, dtype=float)
+    s = np.asarray(second, dtype=float)
+    ok = np.asarray(valid, dtype=bool) & np.isfinite(f) & np.isfinite(s)
+    out = np.zeros(f.size, dtype=bool)
+    if not ok.any():
+        return out
+    tf = PARETO_TIE_RTOL * max(float(np.ptp(f[ok])), 1.0)
+    ts = PARETO_TIE_RTOL * max(float(np.ptp(s[ok])), 1.0)
+    for i in np.flatnonzero(ok):
+        others = ok.copy()
+        others[i] = False
+        no_worse = (f <= f[i] + tf) & (s <= s[i] + ts)
+        better = (f < f[i] - tf) | (s < s[i] - ts)
+        out[i] = not np.any(others & no_worse & better)
+    return out
+
+
+def add_pareto(df: pd.DataFrame) -> pd.DataFrame:
+    """Fill the ``pareto`` column (see the module docs)."""
+    df = df.copy()
+    success = df["success"].astype(str).str.lower().eq("true")
+    if (df["kind"] == "clearance").all():
+        df["pareto"] = pareto_mask(-df["margin_hz"].astype(float), df["S"].astype(float), success)
+    else:
+        df["pareto"] = pareto_mask(df["F"].astype(float), df["S"].astype(float), success)
+    return df
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool | np.bool_):
+        return "True" if v else "False"
+    if isinstance(v, float | np.floating):
+        return "" if math.isnan(v) else repr(float(v))
+    return str(v)
+
+
+class RowWriter:
+    """Appends rows to a CSV as they come; every written row is complete and flushed."""
+
+    def __init__(self, path: Path, columns: Sequence[str], *, append: bool) -> None:
+        self.path = path
+        self.columns = list(columns)
+        exists = append and path.exists() and path.stat().st_size > 0
+        if exists:
+            _drop_partial_line(path)
+        self._fh = open(path, "a" if exists else "w", encoding="utf-8", newline="")  # noqa: SIM115
+        self._writer = csv.writer(self._fh, lineterminator="\n")
+        if not exists:
+            self._writer.writerow(self.columns)
+            self._fh.flush()
+
+    def write(self, row: Mapping[str, Any]) -> None:
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow([_cell(row.get(c)) for c in self.columns])
+        self._fh.write(buf.getvalue())  # one write per row: a kill leaves whole rows
+        self._fh.flush()
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self) -> RowWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _drop_partial_line(path: Path) -> None:
+    """Cut a last line that a kill left unfinished (no trailing newline)."""
+    with open(path, "rb+") as fh:
+        data = fh.read()
+        if data and not data.endswith(b"\n"):
+            fh.truncate(data.rfind(b"\n") + 1)
+
+
+def read_rows(path: Path) -> pd.DataFrame:
+    """Rows of a (possibly partial) sweep CSV."""
+    _drop_partial_line(path)
+    return pd.read_csv(path, keep_default_na=True)
+
+
+def write_table(path: Path, df: pd.DataFrame, columns: Iterable[str]) -> None:
+    """The complete table, sorted by point, atomically replacing the file."""
+    from mountopt.io.atomic import write_text_atomic
+
+    cols = list(columns)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for rec in df.sort_values("point").to_dict(orient="records"):
+        w.writerow([_cell(_plain(rec.get(c))) for c in cols])
+    write_text_atomic(path, buf.getvalue(), overwrite=True)
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, float) and math.isnan(v):
+        return None
+    return v
