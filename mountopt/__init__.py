@@ -32,7 +32,7 @@ from mountopt.errors import (
 )
 from mountopt.io.problem_file import dumps_problem, load_problem, loads_problem, save_problem
 from mountopt.io.registry import shipped_problems
-from mountopt.model.system import DOF_LABELS, MOUNT_AXES, Body, Mount, MountSystem
+from mountopt.model.system import DOF_LABELS, MOUNT_AXES, Body, LoadCase, Mount, MountSystem
 
 __version__ = "0.1.0"
 
@@ -52,6 +52,7 @@ __all__ = [
     "DesignError",
     "InaccurateSolutionWarning",
     "InvalidSystemError",
+    "LoadCase",
     "Mount",
     "MountSystem",
     "MountoptError",

@@ -127,7 +127,7 @@ def test_changes_csv(cli, tmp_path):
             ["--band", "9", "13.5", "--bound", "orientation=0"],
             "bound for 'orientation' must be a positive",
         ),
-        (["--band", "9", "13.5", "--bound", "orientation"], "GROUP=VALUE"),
+        (["--band", "9", "13.5", "--bound", "orientation"], "NAME=VALUE"),
         (
             ["--band", "9", "13.5", "--weights", "nan", "1"],
             "weight a must be a non-negative finite",

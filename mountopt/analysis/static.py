@@ -63,12 +63,16 @@ class StaticDeflection:
 def static_deflection(
     system: MountSystem,
     force: Any = None,
-    moment: Any = (0.0, 0.0, 0.0),
+    moment: Any = None,
     name: str | None = None,
+    *,
+    case: str | None = None,
 ) -> StaticDeflection:
     """Solve ``K x = [force; moment]`` (force at the C.G., N; moment, N m).
 
-    With no ``force``, the load is the body's weight ``m g`` (gravity from the problem).
+    With neither ``force`` nor ``moment`` (and no ``case``) the load is the body's weight
+    ``m g``. ``case`` picks a load case by name: ``"gravity"`` or one of the problem file's
+    ``[[load_cases]]`` (which may include the weight).
 
     Examples
     --------
@@ -77,9 +81,22 @@ def static_deflection(
     >>> bool(s.cg_displacement["z"] < 0)  # it sags under its weight
     True
     """
-    if force is None:
-        force = system.body.mass * np.asarray(system.body.gravity)
+    if case is not None:
+        if force is not None or moment is not None:
+            raise ValueError("give either a load case or a force/moment, not both")
+        loads = system.static_loads()
+        if case not in loads:
+            from mountopt.errors import DesignError, did_you_mean
+
+            raise DesignError(f"unknown load case {case!r}" + did_you_mean(case, loads))
+        load = loads[case]
+        name = case
+    elif force is None and moment is None:
+        load = system.static_loads()["gravity"]
         name = name or "gravity"
-    load = np.concatenate([np.asarray(force, dtype=float), np.asarray(moment, dtype=float)])
+    else:
+        f = np.zeros(3) if force is None else np.asarray(force, dtype=float)
+        m = np.zeros(3) if moment is None else np.asarray(moment, dtype=float)
+        load = np.concatenate([f, m])
     x = np.linalg.solve(system.stiffness_matrix(), load)
     return StaticDeflection(system, load, x, name or "load")

@@ -24,11 +24,36 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "problem", help="problem file path, or a shipped problem's name (see `mountopt problems`)"
     )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+    p.add_argument(
+        "--band",
+        nargs=2,
+        type=float,
+        metavar=("LO", "HI"),
+        help="undesirable band (Hz): mark it and give the Monte Carlo in-band probability",
+    )
+    p.add_argument(
+        "--tolerance",
+        nargs="+",
+        metavar="NAME=VALUE",
+        help="Monte Carlo tolerances: stiffness=PCT (default 15), position=M, orientation=DEG",
+    )
+    p.add_argument(
+        "--distribution",
+        default="uniform",
+        help="Monte Carlo draws: uniform within +-tolerance (default) or normal (std = tolerance)",
+    )
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=100_000,
+        help="Monte Carlo samples (default 100000; 0 skips the Monte Carlo)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
     p.set_defaults(run=run)
 
 
-def format_analysis(result) -> str:
-    """The analysis as readable text tables."""
+def format_analysis(result, extras: dict | None = None) -> str:
+    """The analysis as readable text tables (``extras``: roll axes, Monte Carlo)."""
     system = result.system
     out = [f"{system.title or system.name}  ({system.name})"]
     if system.source:
@@ -79,16 +104,108 @@ def format_analysis(result) -> str:
     ]
     total = float(np.linalg.norm(st.load[:3]))
     out.append(f"(the mount forces carry the weight, {total:.1f} N)")
+    for case in system.load_cases:
+        from mountopt.analysis.static import static_deflection
+
+        load = case.load_vector(system.body)
+        sc = static_deflection(
+            system, force=load[:3], moment=load[3:], name=case.name
+        ).cg_displacement
+        out.append(
+            f"load case {case.name}: C.G. (mm) "
+            + " ".join(f"{d} {1e3 * sc[d]:+.3f}" for d in ("x", "y", "z"))
+            + "  (mrad) "
+            + " ".join(f"{d} {1e3 * sc[d]:+.3f}" for d in ("rx", "ry", "rz"))
+        )
+    extras = extras or {}
+    axes = extras.get("roll_axes")
+    if axes is not None:
+
+        def vec(v) -> str:
+            return "(" + ", ".join(f"{c:+.3f}" for c in v) + ")"
+
+        out += [
+            heading("Roll axes (crank axis " + vec(axes.crank_axis) + ")"),
+            f"torque roll axis (J^-1 e):          {vec(axes.torque_roll_axis)}",
+            f"elastic roll axis (K^-1 torque):    {vec(axes.elastic_axis)} through "
+            f"{vec(1e3 * axes.elastic_axis_point)} mm from the C.G., "
+            f"{axes.elastic_to_tra_deg:.2f} deg from the TRA",
+            f"roll mode (most excited by crank torque): mode {axes.roll_mode}, axis "
+            f"{vec(axes.roll_mode_axis)}, {axes.roll_mode_to_tra_deg:.2f} deg from the TRA",
+        ]
+    mc = extras.get("monte_carlo")
+    if mc is not None:
+        tol = mc.tolerances
+        what = ", ".join(
+            t
+            for t in (
+                f"stiffness +-{100 * tol.stiffness:g} %" if tol.stiffness else "",
+                f"position +-{1e3 * tol.position:g} mm" if tol.position else "",
+                f"orientation +-{tol.orientation:g} deg" if tol.orientation else "",
+            )
+            if t
+        )
+        dist = "uniform" if tol.distribution == "uniform" else "normal, std ="
+        out += [
+            heading(
+                f"Monte Carlo: {mc.samples} samples, every rate/coordinate/angle {dist} {what}"
+            ),
+            table(mc.summary, 3),
+        ]
+        if mc.band is not None:
+            out.append(
+                f"probability that some frequency lies in {mc.band[0]:g}-{mc.band[1]:g} Hz: "
+                f"{100 * mc.any_in_band_probability:.3f} %"
+            )
+        sens = extras.get("sensitivity")
+        if sens is not None and not sens.empty:
+            top = sens.sort_values("delta_f_hz", ascending=False).groupby("mode").head(1)
+            out += [
+                "",
+                "Largest first-order effect of one tolerance on each mode:",
+                top.to_string(index=False, float_format=lambda v: f"{v:.3f}"),
+            ]
     return "\n".join(out)
+
+
+def _tolerances(args: argparse.Namespace):
+    from mountopt.analysis.montecarlo import Tolerances
+    from mountopt.cli.optimize import _group_values
+
+    values = _group_values(args.tolerance, "--tolerance") or {"stiffness": 15.0}
+    if "stiffness" in values:
+        values["stiffness"] /= 100.0
+    return Tolerances.from_mapping({**values, "distribution": args.distribution})
 
 
 def run(args: argparse.Namespace) -> int:
     from mountopt.analysis.modal import analyze
+    from mountopt.analysis.montecarlo import monte_carlo, tolerance_sensitivity
+    from mountopt.analysis.roll_axis import roll_axes
+    from mountopt.errors import DesignError
     from mountopt.io.problem_file import load_problem
 
-    result = analyze(load_problem(args.problem))
+    system = load_problem(args.problem)
+    result = analyze(system)
+    extras: dict = {}
+    if system.body.crank_axis is not None:
+        extras["roll_axes"] = roll_axes(system)
+    if args.samples < 0:
+        raise DesignError(f"--samples must not be negative, got {args.samples}")
+    if args.samples:
+        tol = _tolerances(args)
+        extras["monte_carlo"] = monte_carlo(
+            system, tol, samples=args.samples, seed=args.seed, band=args.band
+        )
+        extras["sensitivity"] = tolerance_sensitivity(system, tol)
     if args.json:
-        print(json.dumps(result.to_dict(), allow_nan=False))
+        data = result.to_dict()
+        if "roll_axes" in extras:
+            data["roll_axes"] = extras["roll_axes"].to_dict()
+        if "monte_carlo" in extras:
+            data["monte_carlo"] = extras["monte_carlo"].to_dict()
+            data["tolerance_sensitivity"] = extras["sensitivity"].to_dict(orient="records")
+        print(json.dumps(data, allow_nan=False))
     else:
-        print(format_analysis(result))
+        print(format_analysis(result, extras))
     return 0

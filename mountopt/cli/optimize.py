@@ -15,14 +15,16 @@ __all__ = ["add_design_arguments", "add_parser", "design_kwargs", "format_result
 
 
 def _group_values(pairs: list[str] | None, option: str) -> dict[str, float] | None:
-    """Parse ``GROUP=VALUE`` pairs (``--scale orientation=5``)."""
+    """Parse ``NAME=VALUE`` pairs (``--scale orientation=5``)."""
     if not pairs:
         return None
     out: dict[str, float] = {}
     for item in pairs:
         group, sep, value = item.partition("=")
         if not sep:
-            raise DesignError(f"{option} expects GROUP=VALUE (e.g. orientation=5), got {item!r}")
+            raise DesignError(
+                f"{option} expects NAME=VALUE pairs (e.g. orientation=5), got {item!r}"
+            )
         try:
             out[group.strip()] = float(value)
         except ValueError:
@@ -102,6 +104,55 @@ def add_design_arguments(p: argparse.ArgumentParser, *, variant: bool = True) ->
         )
 
 
+def add_criteria_arguments(p: argparse.ArgumentParser) -> None:
+    """Design criteria beyond the paper (:mod:`mountopt.criteria`)."""
+    c = p.add_argument_group("design criteria (smooth constraints, checked on the final design)")
+    c.add_argument(
+        "--min-energy-share",
+        type=float,
+        metavar="PCT",
+        help="every mode keeps at least PCT %% of its kinetic energy in its own DOF",
+    )
+    c.add_argument(
+        "--robust-stiffness",
+        type=float,
+        metavar="PCT",
+        help="stay clear of the band for every stiffness factor within +-PCT %% on "
+        "every mount (all corners of the tolerance box and everything between)",
+    )
+    c.add_argument(
+        "--robust-method",
+        default="interval",
+        help="interval (exact, default) or corners (one eigenproblem per corner)",
+    )
+    c.add_argument(
+        "--window",
+        nargs="+",
+        metavar="DOF=LO:HI",
+        help="the mode dominated by DOF lies in LO..HI Hz, e.g. z=7:8.5 rx=14:20",
+    )
+    c.add_argument(
+        "--min-separation",
+        type=float,
+        metavar="HZ",
+        help="adjacent natural frequencies at least HZ apart",
+    )
+    c.add_argument(
+        "--max-deflection",
+        nargs="+",
+        metavar="KEY=VALUE",
+        help="static deflection limits under gravity and the problem's load cases: "
+        "x/y/z (m) and rx/ry/rz (deg) at the C.G., compression/lateral/fore_aft (m) "
+        "at every mount",
+    )
+    c.add_argument(
+        "--roll-axis-angle",
+        type=float,
+        metavar="DEG",
+        help="elastic roll axis within DEG of the torque roll axis (needs crank_axis)",
+    )
+
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "optimize",
@@ -110,6 +161,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "(exact derivatives). Every answer is re-checked with scipy's eigh.",
     )
     add_design_arguments(p)
+    add_criteria_arguments(p)
     p.add_argument(
         "--weights",
         nargs=2,
@@ -141,6 +193,40 @@ def design_kwargs(args: argparse.Namespace) -> dict:
         "margin": args.margin,
         "objective": args.objective,
     }
+
+
+def criteria_from_args(args: argparse.Namespace) -> list:
+    """The design-criteria constraints the options ask for."""
+    from mountopt import criteria
+
+    out: list = []
+    if args.min_energy_share is not None:
+        out.append(criteria.MinEnergyShare(args.min_energy_share))
+    if args.robust_stiffness is not None:
+        out.append(criteria.RobustClearance(args.robust_stiffness / 100.0, args.robust_method))
+    if args.window:
+        windows = {}
+        for item in args.window:
+            dof, sep, rng = item.partition("=")
+            lo, sep2, hi = rng.partition(":")
+            if not sep or not sep2:
+                raise DesignError(f"--window expects DOF=LO:HI (e.g. z=7:8.5), got {item!r}")
+            try:
+                windows[dof.strip()] = (float(lo), float(hi))
+            except ValueError:
+                raise DesignError(
+                    f"--window {dof}: LO and HI must be numbers, got {rng!r}"
+                ) from None
+        out.append(criteria.FrequencyWindows(windows))
+    if args.min_separation is not None:
+        out.append(criteria.MinSeparation(args.min_separation))
+    if args.max_deflection:
+        out.append(
+            criteria.StaticDeflectionLimits(_group_values(args.max_deflection, "--max-deflection"))
+        )
+    if args.roll_axis_angle is not None:
+        out.append(criteria.RollAxisAlignment(args.roll_axis_angle))
+    return out
 
 
 def _fmt(v: float, unit: str) -> str:
@@ -230,9 +316,11 @@ def run(args: argparse.Namespace) -> int:
 
             if Path(path).exists():
                 raise FileExistsError(f"{path}: exists; pass --force to overwrite it")
+    constraints = criteria_from_args(args)
     result = optimize(
         system,
         args.band,
+        constraints=constraints,
         weights=tuple(args.weights) if args.weights else DEFAULT_WEIGHTS,
         starts=args.starts,
         seed=args.seed,

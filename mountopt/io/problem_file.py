@@ -12,12 +12,18 @@ The key names below are the contract that every tool reads and writes::
     cg = [0.0, 0.0, 0.0]           # m, optional
     gravity = [0.0, 0.0, -9.81]    # m/s^2, optional
     dimensions = [0.6, 0.7, 0.6]   # m, optional, for drawing
+    crank_axis = [0.0, 1.0, 0.0]   # optional, for the torque roll axis
 
     [[mounts]]
     name = "1"                                 # optional, default its number
     position = [-0.225, -0.309, -0.199]        # m
     stiffness = [223667.0, 44733.0, 44733.0]   # N/m: compression, lateral, fore/aft
     orientation = [0.0, -45.0, 0.0]            # deg, optional, default zeros
+
+    [[load_cases]]                 # optional static loads besides gravity
+    name = "drive_torque"
+    moment = [0.0, 300.0, 0.0]     # N m (force = [...] N at the C.G.)
+    gravity = true                 # also apply the weight (default false)
 
     [reference]                    # optional: a known answer for this problem
     frequencies_hz = [4.47, 5.97, 7.48, 9.87, 12.26, 16.46]
@@ -41,7 +47,7 @@ from mountopt.errors import InvalidSystemError, ProblemFileError, did_you_mean
 from mountopt.io import toml_writer
 from mountopt.io.atomic import write_text_atomic
 from mountopt.io.registry import find_problem, shipped_problems
-from mountopt.model.system import Body, Mount, MountSystem
+from mountopt.model.system import Body, LoadCase, Mount, MountSystem
 from mountopt.model.validate import number, vector
 
 __all__ = [
@@ -55,8 +61,9 @@ __all__ = [
     "system_to_dict",
 ]
 
-TOP_KEYS = {"name", "title", "source", "body", "mounts", "reference"}
-BODY_KEYS = {"mass", "inertia", "cg", "gravity", "dimensions"}
+TOP_KEYS = {"name", "title", "source", "body", "mounts", "load_cases", "reference"}
+BODY_KEYS = {"mass", "inertia", "cg", "gravity", "dimensions", "crank_axis"}
+LOAD_CASE_KEYS = {"name", "force", "moment", "gravity"}
 BODY_REQUIRED = ("mass", "inertia")
 MOUNT_KEYS = {"name", "position", "stiffness", "orientation"}
 MOUNT_REQUIRED = ("position", "stiffness")
@@ -190,7 +197,22 @@ def system_from_dict(
         except InvalidSystemError as exc:
             raise ctx.error(key + exc.key.removeprefix("mount"), exc.message) from None
 
-    meta = {}
+    raw_cases = data.get("load_cases", [])
+    if not isinstance(raw_cases, list):
+        raise ctx.error("load_cases", "expected an array of tables ([[load_cases]])")
+    cases = []
+    for i, c in enumerate(raw_cases):
+        key = f"load_cases[{i}]"
+        _require_table(ctx, key, c)
+        _check_keys(ctx, key, c, LOAD_CASE_KEYS)
+        if "name" not in c:
+            raise ctx.error(f"{key}.name", "missing key")
+        try:
+            cases.append(LoadCase(**c))
+        except InvalidSystemError as exc:
+            raise ctx.error(key + exc.key.removeprefix("load_case"), exc.message) from None
+
+    meta: dict[str, Any] = {"load_cases": tuple(cases)}
     for k in ("name", "title", "source"):
         if k in data:
             meta[k] = _string(ctx, k, data[k])
@@ -327,6 +349,8 @@ def system_to_dict(system: MountSystem) -> dict[str, Any]:
     }
     if body.dimensions is not None:
         body_data["dimensions"] = list(body.dimensions)
+    if body.crank_axis is not None:
+        body_data["crank_axis"] = list(body.crank_axis)
     data: dict[str, Any] = {"name": system.name}
     if system.title:
         data["title"] = system.title
@@ -342,6 +366,11 @@ def system_to_dict(system: MountSystem) -> dict[str, Any]:
         }
         for m in system.mounts
     ]
+    if system.load_cases:
+        data["load_cases"] = [
+            {"name": c.name, "force": list(c.force), "moment": list(c.moment), "gravity": c.gravity}
+            for c in system.load_cases
+        ]
     return data
 
 
@@ -351,6 +380,9 @@ _UNITS = {
     "body.cg": "m",
     "body.gravity": "m/s^2, body axes",
     "body.dimensions": "m, for drawing",
+    "body.crank_axis": "crankshaft axis, body axes",
+    "load_cases.force": "N at the C.G.",
+    "load_cases.moment": "N m",
     "mounts.position": "m",
     "mounts.stiffness": "N/m: compression, lateral, fore/aft",
     "mounts.orientation": "deg: about body X, then Y, then Z",

@@ -26,6 +26,7 @@ __all__ = [
     "DEG",
     "angles_from_rotation",
     "mass_matrix",
+    "mount_stiffness_matrices",
     "mount_stiffness_matrix",
     "mount_transform",
     "rotation_matrix",
@@ -113,6 +114,22 @@ def mount_stiffness_matrix(r: Any, rates: Any, angles_deg: Any, ops: Ops | None 
     return ops.block([[kg, -(kg @ s)], [s @ kg, -(s @ kg @ s)]])
 
 
+def mount_stiffness_matrices(
+    positions: Sequence[Any],
+    rates: Sequence[Any],
+    angles_deg: Sequence[Any],
+    cg: Any = (0.0, 0.0, 0.0),
+    ops: Ops | None = None,
+) -> list[Any]:
+    """Each mount's 6x6 stiffness (one entry of each sequence per mount); they sum to ``K``."""
+    ops = ops or ops_for(*positions, *rates, *angles_deg, cg)
+    cg_col = ops.column(cg)
+    return [
+        mount_stiffness_matrix(ops.column(p) - cg_col, k, a, ops)
+        for p, k, a in zip(positions, rates, angles_deg, strict=True)
+    ]
+
+
 def stiffness_matrix(
     positions: Sequence[Any],
     rates: Sequence[Any],
@@ -125,15 +142,12 @@ def stiffness_matrix(
     ``positions`` are mount points in the problem's axes; ``cg`` is subtracted to give the
     arm ``r``. With numpy, every entry may carry leading batch dimensions.
     """
-    ops = ops or ops_for(*positions, *rates, *angles_deg, cg)
-    total = None
-    cg_col = ops.column(cg)
-    for p, k, a in zip(positions, rates, angles_deg, strict=True):
-        r = ops.column(p) - cg_col
-        km = mount_stiffness_matrix(r, k, a, ops)
-        total = km if total is None else total + km
-    if total is None:
+    parts = mount_stiffness_matrices(positions, rates, angles_deg, cg, ops)
+    if not parts:
         raise ValueError("stiffness_matrix needs at least one mount")
+    total = parts[0]
+    for km in parts[1:]:
+        total = total + km
     return total
 
 

@@ -18,7 +18,7 @@ from mountopt.model.assembly import mass_matrix, stiffness_matrix
 from mountopt.model.validate import number as _number
 from mountopt.model.validate import vector as _vector
 
-__all__ = ["DOF_LABELS", "DOF_NAMES", "MOUNT_AXES", "Body", "Mount", "MountSystem"]
+__all__ = ["DOF_LABELS", "DOF_NAMES", "MOUNT_AXES", "Body", "LoadCase", "Mount", "MountSystem"]
 
 #: Degree-of-freedom labels, in the order of every 6-vector and 6x6 matrix.
 DOF_LABELS = ("x", "y", "z", "rx", "ry", "rz")
@@ -55,6 +55,9 @@ class Body:
         ``(0, 0, -9.81)``.
     dimensions : 3-vector, optional
         Box size (m) for drawing; if omitted, plots size a box from the inertia.
+    crank_axis : 3-vector, optional
+        Direction of the crankshaft (or rotor) axis in body axes, for the torque roll axis;
+        normalised on input.
 
     Examples
     --------
@@ -67,6 +70,7 @@ class Body:
     cg: Vector3 = (0.0, 0.0, 0.0)
     gravity: Vector3 = (0.0, 0.0, -9.81)
     dimensions: Vector3 | None = None
+    crank_axis: Vector3 | None = None
 
     def __post_init__(self) -> None:
         mass = _number("body.mass", self.mass)
@@ -100,6 +104,12 @@ class Body:
             if min(dims) <= 0:
                 raise InvalidSystemError("body.dimensions", "must be positive")
             object.__setattr__(self, "dimensions", dims)
+        if self.crank_axis is not None:
+            axis = np.array(_vector("body.crank_axis", self.crank_axis))
+            norm = float(np.linalg.norm(axis))
+            if norm == 0:
+                raise InvalidSystemError("body.crank_axis", "must not be the zero vector")
+            object.__setattr__(self, "crank_axis", tuple(float(v) for v in axis / norm))
 
     @property
     def inertia_matrix(self) -> np.ndarray:
@@ -158,6 +168,42 @@ class Mount:
 
 
 @dataclass(frozen=True)
+class LoadCase:
+    """A static load: a force at the C.G. (N) and a moment (N m), optionally plus the weight.
+
+    Examples
+    --------
+    >>> LoadCase("drive_torque", moment=(0.0, 250.0, 0.0)).gravity
+    False
+    """
+
+    name: str
+    force: Vector3 = (0.0, 0.0, 0.0)
+    moment: Vector3 = (0.0, 0.0, 0.0)
+    gravity: bool = False
+
+    def __post_init__(self) -> None:
+        key = "load_case"  # the problem-file loader rewrites this to load_cases[i]
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise InvalidSystemError(
+                f"{key}.name", f"expected a non-empty string, got {self.name!r}"
+            )
+        object.__setattr__(self, "force", _vector(f"{key}.force", self.force))
+        object.__setattr__(self, "moment", _vector(f"{key}.moment", self.moment))
+        if not isinstance(self.gravity, bool):
+            raise InvalidSystemError(
+                f"{key}.gravity", f"expected true or false, got {self.gravity!r}"
+            )
+
+    def load_vector(self, body: Body) -> np.ndarray:
+        """``[force; moment]`` (6), the weight added if ``gravity``."""
+        force = np.asarray(self.force, dtype=float)
+        if self.gravity:
+            force = force + body.mass * np.asarray(body.gravity)
+        return np.concatenate([force, np.asarray(self.moment, dtype=float)])
+
+
+@dataclass(frozen=True)
 class MountSystem:
     """A rigid body on compliant mounts, with its provenance.
 
@@ -174,6 +220,7 @@ class MountSystem:
     name: str = "system"
     title: str = ""
     source: str = ""
+    load_cases: tuple[LoadCase, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.body, Body):
@@ -192,6 +239,16 @@ class MountSystem:
                 )
             seen[m.name] = i
         object.__setattr__(self, "mounts", mounts)
+        cases = tuple(self.load_cases)
+        names = [c.name for c in cases]
+        for i, c in enumerate(cases):
+            if not isinstance(c, LoadCase):
+                raise InvalidSystemError(f"load_cases[{i}]", "expected a LoadCase")
+            if c.name == "gravity" or names.index(c.name) != i:
+                raise InvalidSystemError(
+                    f"load_cases[{i}].name", f"duplicate or reserved load case name {c.name!r}"
+                )
+        object.__setattr__(self, "load_cases", cases)
         for key in ("name", "title", "source"):
             if not isinstance(getattr(self, key), str):
                 raise InvalidSystemError(key, "expected a string")
@@ -224,6 +281,14 @@ class MountSystem:
         from mountopt.errors import did_you_mean
 
         raise KeyError(f"no mount {name!r}" + did_you_mean(name, self.mount_names))
+
+    def static_loads(self) -> dict[str, np.ndarray]:
+        """Every static load case as ``[force; moment]``: ``gravity`` first, then the file's."""
+        body = self.body
+        out = {"gravity": np.concatenate([body.mass * np.asarray(body.gravity), np.zeros(3)])}
+        for c in self.load_cases:
+            out[c.name] = c.load_vector(body)
+        return out
 
     # --- matrices ----------------------------------------------------------------------
     def mass_matrix(self) -> np.ndarray:

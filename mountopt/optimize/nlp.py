@@ -21,6 +21,7 @@ and the variable bounds are per solve, so one build serves a whole sweep.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import signal
 import threading
@@ -170,6 +171,8 @@ class NLPContext:
         chol = np.linalg.cholesky(space.system.mass_matrix())
         self.Linv = np.linalg.inv(chol)
         self.blocks: list[EigenBlock] = []
+        self.variables: list[tuple[Any, Any]] = []  # (symbols, start(E0, p) -> array)
+        self.pending_equalities: list[Any] = []  # equations g = 0 of lifted variables
         self.size: Any = None  # S(E), set by RedesignNLP before constraints are built
         self._params: dict[str, tuple[Any, float]] = {}
 
@@ -212,6 +215,14 @@ class NLPContext:
         )
         self.blocks.append(block)
         return block
+
+    def add_variables(self, name: str, n: int, start: Any) -> Any:
+        """New NLP variables (free, ``n`` of them); ``start(E0, p)`` gives their start values."""
+        import casadi as ca
+
+        sym = ca.SX.sym(name, n)
+        self.variables.append((sym, start))
+        return sym
 
     def mu_of(self, frequency_hz: Any) -> Any:
         """Scaled eigenvalue of a frequency (Hz): ``(2 pi f)^2 / s``."""
@@ -264,6 +275,7 @@ class RawSolve:
     iterations: int
     solve_time_s: float
     max_constraint_violation: float
+    start_parameters: Mapping[str, float] = dataclasses.field(default_factory=dict)
 
 
 class RedesignNLP:
@@ -373,13 +385,18 @@ class RedesignNLP:
                 add(ca.vertcat(expr), lo, hi)
             self.constraint_rows.append((con.name, start, len(lbg)))
 
+        for eq in ctx.pending_equalities:
+            add(eq, 0.0, 0.0)
         # eigen equations of every block (blocks may have been added by constraints)
         self.eigen_rows = len(lbg)
         for block in ctx.blocks:
             add(block.residuals(), 0.0, 0.0)
             block.A_function = ca.Function(f"A_{block.name}", [E, ctx.p], [block.A])
 
-        x = ca.vertcat(E, slack, bump, *[blk.variables for blk in ctx.blocks])
+        self.constraints = extra
+        x = ca.vertcat(
+            E, slack, bump, *[blk.variables for blk in ctx.blocks], *[v for v, _ in ctx.variables]
+        )
         self._n = n
         self._n_slack = int(slack.shape[0])
         self._n_bump = int(bump.shape[0])
@@ -412,19 +429,40 @@ class RedesignNLP:
         merged = {**self._defaults, **{k: float(v) for k, v in values.items()}}
         return np.array([merged[k] for k in self.parameter_names])
 
-    def start_vector(self, E0: np.ndarray, p: np.ndarray, deadband: float) -> np.ndarray:
+    def start_vector(
+        self, E0: np.ndarray, values: Mapping[str, float]
+    ) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+        """Start point ``x0`` and parameter vector ``p`` for a start design ``E0``.
+
+        Constraints may set parameters from the start design's modes (``start_parameters``,
+        e.g. which mode is the bounce mode); those are returned too.
+        """
+        values = dict(values)
+        p = self.parameter_vector(values)
+        blocks = [blk.start(E0, p) for blk in self.context.blocks]
+        V0 = blocks[0][:36].reshape(6, 6, order="F")
+        mu0 = blocks[0][36:]
+        per_start: dict[str, float] = {}
+        for con in self.constraints:
+            hook = getattr(con, "start_parameters", None)
+            if hook is not None:
+                per_start.update(hook(self, E0, V0, mu0))
+        if per_start:
+            values.update(per_start)
+            p = self.parameter_vector(values)
         parts = [np.asarray(E0, dtype=float)]
         if self._n_slack:
+            deadband = float(values.get("deadband", 0.0))
             parts.append(np.maximum(np.abs(E0) - deadband, 0.0) + 1e-3)
-        blocks = [blk.start(E0, p) for blk in self.context.blocks]
         if self._n_bump:
-            mu0 = blocks[0][36:]
             f0 = np.sqrt(self.scale * np.clip(mu0, 0.0, None)) / TWO_PI
-            names = self.parameter_names
-            lo, hi = p[names.index("f_lo")], p[names.index("f_hi")]
+            lo, hi = float(values.get("f_lo", 0.0)), float(values.get("f_hi", 0.0))
             parts.append(np.maximum(band_bump(f0, lo, hi), 0.0) + 1e-3)
         parts.extend(blocks)
-        return np.concatenate(parts)
+        parts.extend(
+            np.asarray(start(E0, p), dtype=float).ravel() for _, start in self.context.variables
+        )
+        return np.concatenate(parts), p, per_start
 
     def solve(
         self,
@@ -439,9 +477,7 @@ class RedesignNLP:
         lower = self.space.lower if lower is None else np.asarray(lower, dtype=float)
         upper = self.space.upper if upper is None else np.asarray(upper, dtype=float)
         E0 = np.clip(E0, lower, upper)
-        values = dict(values or {})
-        p = self.parameter_vector(values)
-        x0 = self.start_vector(E0, p, float(values.get("deadband", 0.0)))
+        x0, p, per_start = self.start_vector(E0, dict(values or {}))
         lbx = np.full(self.n_variables, -np.inf)
         ubx = np.full(self.n_variables, np.inf)
         lbx[:n], ubx[:n] = lower, upper
@@ -467,4 +503,5 @@ class RedesignNLP:
             iterations=int(stats.get("iter_count", 0)),
             solve_time_s=elapsed,
             max_constraint_violation=viol,
+            start_parameters=per_start,
         )

@@ -289,7 +289,9 @@ class Redesign:
         checked: list[_Checked] = []
         for E0 in seeds:
             raw = self.nlp.solve(E0, values, lower, upper)
-            checked.append(self._check(raw, band, margin, a, b, deadband, values))
+            checked.append(
+                self._check(raw, band, margin, a, b, deadband, {**values, **raw.start_parameters})
+            )
 
         ok = [i for i, c in enumerate(checked) if c.status in st.SUCCESS_STATUSES]
         if ok:

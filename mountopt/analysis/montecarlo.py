@@ -1,0 +1,236 @@
+"""Robustness to mount tolerances: Monte Carlo over rates, positions and angles.
+
+Every rate of every mount, every position coordinate and every angle varies independently
+by its tolerance (uniform within +-tolerance, or normal with the tolerance as standard
+deviation); all samples are analysed at once (:func:`~mountopt.analysis.batch.frequencies_batch`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from mountopt.analysis.batch import frequencies_batch
+from mountopt.errors import DesignError
+from mountopt.model.system import MountSystem
+
+__all__ = ["MonteCarloResult", "Tolerances", "monte_carlo", "tolerance_sensitivity"]
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Mount tolerances: ``stiffness`` (fraction of each rate), ``position`` (m), angles (deg).
+
+    Examples
+    --------
+    >>> Tolerances(stiffness=0.15).orientation
+    0.0
+    """
+
+    stiffness: float = 0.15
+    position: float = 0.0
+    orientation: float = 0.0
+    distribution: str = "uniform"
+
+    def __post_init__(self) -> None:
+        for name in ("stiffness", "position", "orientation"):
+            v = getattr(self, name)
+            if not isinstance(v, int | float) or not np.isfinite(v) or v < 0:
+                raise DesignError(f"tolerance {name} must be a non-negative number, got {v!r}")
+        if self.stiffness >= 1 and self.distribution == "uniform":
+            raise DesignError("stiffness tolerance must be below 1 (100 %)")
+        if self.distribution not in ("uniform", "normal"):
+            raise DesignError(
+                f"distribution must be 'uniform' or 'normal', got {self.distribution!r}"
+            )
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, float] | None) -> Tolerances:
+        values = dict(values or {})
+        unknown = set(values) - {"stiffness", "position", "orientation", "distribution"}
+        if unknown:
+            from mountopt.errors import did_you_mean
+
+            k = sorted(unknown)[0]
+            raise DesignError(
+                f"unknown tolerance {k!r}"
+                + did_you_mean(k, ["stiffness", "position", "orientation"])
+            )
+        return cls(**{"stiffness": 0.0, **values})
+
+    def draw(self, rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+        if self.distribution == "uniform":
+            return rng.uniform(-1.0, 1.0, size=shape)
+        return rng.standard_normal(size=shape)
+
+
+@dataclass(frozen=True, eq=False)
+class MonteCarloResult:
+    """Sampled natural frequencies of a design under mount tolerances."""
+
+    system: MountSystem
+    tolerances: Tolerances
+    frequencies_hz: np.ndarray = field(repr=False)  # (samples, 6), ascending per sample
+    band: tuple[float, float] | None
+    seed: int | None
+
+    @property
+    def samples(self) -> int:
+        return int(self.frequencies_hz.shape[0])
+
+    @property
+    def summary(self) -> pd.DataFrame:
+        """Per mode: nominal, mean, std, 1/5/50/95/99th percentiles, min, max (Hz)."""
+        from mountopt.analysis.modal import natural_frequencies
+
+        f = self.frequencies_hz
+        q = np.percentile(f, [1, 5, 50, 95, 99], axis=0)
+        df = pd.DataFrame(
+            {
+                "nominal": natural_frequencies(self.system),
+                "mean": f.mean(axis=0),
+                "std": f.std(axis=0),
+                "p1": q[0],
+                "p5": q[1],
+                "p50": q[2],
+                "p95": q[3],
+                "p99": q[4],
+                "min": f.min(axis=0),
+                "max": f.max(axis=0),
+            },
+            index=pd.Index(range(1, 7), name="mode"),
+        )
+        if self.band is not None:
+            df["p_in_band"] = self.mode_in_band_probability
+        return df
+
+    @property
+    def mode_in_band_probability(self) -> np.ndarray:
+        lo, hi = self._band()
+        f = self.frequencies_hz
+        return ((f > lo) & (f < hi)).mean(axis=0)
+
+    @property
+    def any_in_band_probability(self) -> float:
+        """Probability that at least one natural frequency lies inside the band."""
+        lo, hi = self._band()
+        f = self.frequencies_hz
+        return float(((f > lo) & (f < hi)).any(axis=1).mean())
+
+    def _band(self) -> tuple[float, float]:
+        if self.band is None:
+            raise DesignError("no band given to monte_carlo")
+        return self.band
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "samples": self.samples,
+            "seed": self.seed,
+            "tolerances": {
+                "stiffness": self.tolerances.stiffness,
+                "position_m": self.tolerances.position,
+                "orientation_deg": self.tolerances.orientation,
+                "distribution": self.tolerances.distribution,
+            },
+            "summary": self.summary.reset_index().to_dict(orient="list"),
+        }
+        if self.band is not None:
+            out["band_hz"] = list(self.band)
+            out["any_in_band_probability"] = self.any_in_band_probability
+        return out
+
+
+def monte_carlo(
+    system: MountSystem,
+    tolerances: Tolerances | Mapping[str, float] | None = None,
+    *,
+    samples: int = 100_000,
+    seed: int | None = 0,
+    band: Sequence[float] | None = None,
+) -> MonteCarloResult:
+    """Sample the natural frequencies under mount tolerances.
+
+    Parameters
+    ----------
+    system : MountSystem
+    tolerances : Tolerances or mapping
+        Default ``Tolerances()``: +-15 % on every rate, uniform.
+    samples, seed
+        Number of samples and the seed of the generator.
+    band : (lo, hi), optional
+        Undesirable band, for the in-band probabilities.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> mc = monte_carlo(load_problem("v6_diesel"), samples=2000, band=(9.0, 13.5))
+    >>> 0.99 < mc.any_in_band_probability <= 1.0
+    True
+    """
+    tol = (
+        tolerances
+        if isinstance(tolerances, Tolerances)
+        else (Tolerances() if tolerances is None else Tolerances.from_mapping(tolerances))
+    )
+    if not isinstance(samples, int) or samples < 1:
+        raise DesignError(f"samples must be a positive integer, got {samples!r}")
+    if band is not None:
+        from mountopt.optimize.solve import check_band
+
+        band = check_band(band)
+    rng = np.random.default_rng(seed)
+    n = len(system.mounts)
+    shape = (samples, n, 3)
+    rates = (
+        system.rates[None] * (1.0 + tol.stiffness * tol.draw(rng, shape)) if tol.stiffness else None
+    )
+    positions = (
+        system.positions[None] + tol.position * tol.draw(rng, shape) if tol.position else None
+    )
+    angles = (
+        system.orientations[None] + tol.orientation * tol.draw(rng, shape)
+        if tol.orientation
+        else None
+    )
+    if rates is None and positions is None and angles is None:
+        rates = np.broadcast_to(system.rates[None], shape)
+    if rates is not None:
+        rates = np.clip(rates, 0.0, None)  # a normal draw can cross zero: no negative rates
+    f = frequencies_batch(system, positions=positions, rates=rates, orientations=angles)
+    f.setflags(write=False)
+    return MonteCarloResult(system, tol, f, None if band is None else tuple(band), seed)
+
+
+def tolerance_sensitivity(
+    system: MountSystem, tolerances: Tolerances | None = None, top: int = 3
+) -> pd.DataFrame:
+    """Which parameter moves which frequency most: ``|d f / d p| x tolerance`` per mode.
+
+    Per-mount stiffness here is the common factor of a mount's rates. Returns, per mode, the
+    ``top`` parameters with the largest first-order frequency change at the tolerance.
+    """
+    from mountopt.optimize.sensitivity import frequency_sensitivities
+
+    tol = tolerances or Tolerances()
+    sens = frequency_sensitivities(system)
+    spread = {"position": tol.position, "stiffness": tol.stiffness, "orientation": tol.orientation}
+    rows = []
+    num = sens.drop(columns="unit")
+    for mode in num.columns:
+        effect = num[mode].abs() * [spread[g] for g in num.index.get_level_values("group")]
+        for (mount, group, param), v in effect.sort_values(ascending=False).head(top).items():
+            if v > 0:
+                rows.append(
+                    {
+                        "mode": mode,
+                        "mount": mount,
+                        "group": group,
+                        "parameter": param,
+                        "delta_f_hz": float(v),
+                    }
+                )
+    return pd.DataFrame(rows)

@@ -1,0 +1,157 @@
+"""Robust band clearance: the design stays clear when every mount's rubber is +-x % off.
+
+Every eigenvalue of ``K u = lambda M u`` is non-decreasing in every mount's stiffness factor
+(``K = sum f_i K_i`` with each ``K_i`` positive semi-definite; Courant-Fischer). Over the box
+``f_i in [1 - x, 1 + x]`` the k-th frequency therefore takes exactly the values between its
+values at the all-soft and all-stiff corners, ``sqrt(1 - x) f_k`` and ``sqrt(1 + x) f_k``. So
+the whole box is clear of the band if and only if, for every k, that interval is: per
+eigenvalue, ``((1 + x) mu - mu_lo) ((1 - x) mu - mu_hi) >= 0`` (``method="interval"``, six
+smooth constraints, exact).
+
+``method="corners"`` instead lifts the eigenproblem of each of the ``2^n`` corners and keeps
+each of their frequencies out of the band (the formulation of the issue; 16 eigenproblems
+for four mounts). Corner clearance alone does not rule out a frequency that crosses the band
+*between* two corners; with the box ratio ``(1 + x) / (1 - x)`` below the band's
+``(hi / lo)^2`` that cannot happen, and the check of the final design tests the exact
+interval condition either way.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import numpy as np
+
+from mountopt.errors import DesignError
+from mountopt.model.assembly import mount_stiffness_matrices
+from mountopt.model.backend import CasadiOps
+from mountopt.model.system import MountSystem
+
+__all__ = ["RobustClearance", "corner_frequencies", "interval_clear"]
+
+METHODS = ("interval", "corners")
+
+
+def corner_frequencies(system: MountSystem, tolerance: float) -> np.ndarray:
+    """Frequencies (Hz) at every corner of the per-mount stiffness box, ``(2^n, 6)``."""
+    from mountopt.analysis.batch import frequencies_batch
+
+    n = len(system.mounts)
+    signs = np.array(list(itertools.product([-1.0, 1.0], repeat=n)))
+    rates = system.rates[None] * (1.0 + tolerance * signs)[:, :, None]
+    return frequencies_batch(system, rates=rates)
+
+
+def interval_clear(f: np.ndarray, tolerance: float, lo: float, hi: float) -> np.ndarray:
+    """Per mode: is ``[sqrt(1 - x) f, sqrt(1 + x) f]`` outside ``(lo, hi)``?"""
+    low, high = f * math.sqrt(1.0 - tolerance), f * math.sqrt(1.0 + tolerance)
+    return (high <= lo) | (low >= hi)
+
+
+class RobustClearance:
+    """Every frequency outside the band for every stiffness factor in ``[1 - x, 1 + x]``.
+
+    Parameters
+    ----------
+    tolerance : float
+        ``x``, a fraction (0.10 = +-10 % on every mount's rates).
+    method : {"interval", "corners"}
+        See the module docs; both are exact for the box here, ``interval`` is 16x smaller.
+    """
+
+    name = "robust_clearance"
+    requires_band = True
+
+    def __init__(self, tolerance: float, method: str = "interval") -> None:
+        if not isinstance(tolerance, int | float) or not 0 < tolerance < 1:
+            raise DesignError(
+                f"stiffness tolerance must be a fraction between 0 and 1, got {tolerance!r}"
+            )
+        if method not in METHODS:
+            from mountopt.errors import did_you_mean
+
+            raise DesignError(f"unknown robust method {method!r}" + did_you_mean(method, METHODS))
+        self.tolerance = float(tolerance)
+        self.method = method
+
+    def build(self, ctx: Any) -> Iterable[tuple[Any, float, float]]:
+        import casadi as ca
+
+        from mountopt.optimize.nlp import CLEARANCE_GUARD_HZ
+
+        x = ctx.parameter("robust_stiffness", self.tolerance)
+        lo, hi, margin = ctx.parameter("f_lo"), ctx.parameter("f_hi"), ctx.parameter("margin")
+        mu_lo = ctx.mu_of(ca.fmax(lo - margin - CLEARANCE_GUARD_HZ, 0.0))
+        mu_hi = ctx.mu_of(hi + margin + CLEARANCE_GUARD_HZ)
+        if self.method == "interval":
+            mu = ctx.blocks[0].mu
+            for i in range(6):
+                yield ((1 + x) * mu[i] - mu_lo) * ((1 - x) * mu[i] - mu_hi), 0.0, math.inf
+            return
+        space = ctx.space
+        positions, rates, angles = space.design_arrays(ctx.E)
+        parts = mount_stiffness_matrices(
+            positions, rates, angles, space.system.body.cg, CasadiOps()
+        )
+        for signs in itertools.product([-1.0, 1.0], repeat=len(parts)):
+            K = sum(
+                ((1 + s * x) * Ki for s, Ki in zip(signs, parts, strict=True)), ca.SX.zeros(6, 6)
+            )
+            block = ctx.add_eigen_block(
+                K, "corner_" + "".join("p" if s > 0 else "m" for s in signs)
+            )
+            for i in range(6):
+                yield (block.mu[i] - mu_lo) * (block.mu[i] - mu_hi), 0.0, math.inf
+
+    def _values(
+        self, system: MountSystem, values: Mapping[str, float]
+    ) -> tuple[float, float, float]:
+        lo = float(values["f_lo"]) - float(values.get("margin", 0.0))
+        hi = float(values["f_hi"]) + float(values.get("margin", 0.0))
+        return float(values.get("robust_stiffness", self.tolerance)), lo, hi
+
+    def check(self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]) -> str | None:
+        from mountopt.analysis.modal import natural_frequencies
+
+        x, lo, hi = self._values(system, values)
+        f = natural_frequencies(system)
+        ok = interval_clear(f, x, lo, hi)
+        corners = corner_frequencies(system, x)
+        inside = (corners > lo) & (corners < hi)
+        problems = []
+        if not ok.all():
+            problems.append(
+                f"with +-{100 * x:g} % stiffness, modes "
+                f"{[int(k) + 1 for k in np.flatnonzero(~ok)]} reach the band"
+            )
+        if inside.any():
+            problems.append(
+                f"{int(inside.any(axis=1).sum())} of {len(corners)} stiffness corners "
+                "have a frequency in the band"
+            )
+        return "; ".join(problems) if problems else None
+
+    def report(
+        self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
+    ) -> list[dict[str, Any]]:
+        from mountopt.analysis.modal import natural_frequencies
+
+        x, lo, hi = self._values(system, values)
+        f = natural_frequencies(system)
+        ok = interval_clear(f, x, lo, hi)
+        rows = []
+        for k in range(6):
+            a, b = f[k] * math.sqrt(1 - x), f[k] * math.sqrt(1 + x)
+            rows.append(
+                {
+                    "criterion": f"robust clearance, +-{100 * x:g} % stiffness (Hz)",
+                    "item": f"mode {k + 1}: {a:.3f} .. {b:.3f}",
+                    "value": f[k],
+                    "limit": f"outside {lo:g} .. {hi:g}",
+                    "ok": bool(ok[k]),
+                }
+            )
+        return rows

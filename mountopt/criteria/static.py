@@ -1,0 +1,223 @@
+"""Static criteria: deflection limits under load cases, torque-roll-axis alignment.
+
+Static displacements are lifted into the NLP: variables ``y`` with ``K(E) (c y) = F`` (``c``
+a fixed scale so that ``y`` is of order one), then limits on ``y`` or on each mount's
+deflection ``R^T T (c y)``; all smooth, with exact derivatives.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from mountopt.errors import DesignError, did_you_mean
+from mountopt.model.assembly import mount_transform, rotation_matrix
+from mountopt.model.backend import CasadiOps
+from mountopt.model.system import DOF_LABELS, MOUNT_AXES, MountSystem
+
+__all__ = ["RollAxisAlignment", "StaticDeflectionLimits"]
+
+CHECK_RTOL = 1e-6
+LIMIT_KEYS = (*DOF_LABELS, *MOUNT_AXES)
+
+
+def _lifted_static(ctx: Any, load: np.ndarray, name: str) -> Any:
+    """Variables ``y`` (6) and equations ``K(E) c y = F`` scaled to order one; returns ``c y``."""
+    import casadi as ca
+
+    space = ctx.space
+    x0 = np.linalg.solve(space.system.stiffness_matrix(), load)
+    scale = max(float(np.abs(x0).max()), 1e-12)
+    f_scale = max(float(np.abs(load).max()), 1e-12)
+
+    def start(E0: np.ndarray, p: np.ndarray) -> np.ndarray:
+        return np.linalg.solve(space.stiffness_matrix(E0), load) / scale  # numpy, same model
+
+    y = ctx.add_variables(f"y_{name}", 6, start)
+    x = scale * y
+    ctx.pending_equalities.append((space.stiffness_matrix(ctx.E) @ x - ca.DM(load)) / f_scale)
+    return x
+
+
+def _mount_deflections(ctx: Any, x: Any) -> list[Any]:
+    """Each mount's deflection along its own axes, ``R^T T x``, as expressions."""
+    ops = CasadiOps()
+    positions, _, angles = ctx.space.design_arrays(ctx.E)
+    cg = ops.column(np.asarray(ctx.space.system.body.cg))
+    out = []
+    for pos, ang in zip(positions, angles, strict=True):
+        r = ops.column(pos) - cg
+        rot = rotation_matrix(ops.column(ang), ops)
+        out.append(rot.T @ mount_transform(r, ops) @ x)
+    return out
+
+
+class StaticDeflectionLimits:
+    """Limits on static deflection under every load case (gravity and the problem's).
+
+    Parameters
+    ----------
+    limits : mapping
+        ``x, y, z`` (m) and ``rx, ry, rz`` (deg): limits on ``|C.G. displacement|``;
+        ``compression, lateral, fore_aft`` (m): limits on every mount's ``|deflection|``
+        along that axis.
+    load_cases : sequence of str, optional
+        Load case names (``gravity`` and the problem file's); default all.
+
+    Examples
+    --------
+    >>> StaticDeflectionLimits({"z": 0.005, "compression": 0.004}).limits["z"]
+    0.005
+    """
+
+    name = "static_deflection"
+
+    def __init__(
+        self, limits: Mapping[str, float], load_cases: Sequence[str] | None = None
+    ) -> None:
+        if not limits:
+            raise DesignError("no static deflection limits given")
+        clean = {}
+        for k, v in limits.items():
+            if k not in LIMIT_KEYS:
+                raise DesignError(f"unknown deflection limit {k!r}" + did_you_mean(k, LIMIT_KEYS))
+            if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+                raise DesignError(f"deflection limit {k} must be a positive number, got {v!r}")
+            clean[k] = float(v)
+        self.limits = clean
+        self.load_cases = None if load_cases is None else tuple(load_cases)
+
+    def _cases(self, system: MountSystem) -> dict[str, np.ndarray]:
+        loads = system.static_loads()
+        if self.load_cases is None:
+            return {k: v for k, v in loads.items() if np.any(v)}
+        for name in self.load_cases:
+            if name not in loads:
+                raise DesignError(f"unknown load case {name!r}" + did_you_mean(name, loads))
+        return {k: loads[k] for k in self.load_cases}
+
+    def _limit_value(self, key: str) -> float:
+        v = self.limits[key]
+        return math.radians(v) if key in ("rx", "ry", "rz") else v
+
+    def build(self, ctx: Any) -> Iterable[tuple[Any, float, float]]:
+        for case, load in self._cases(ctx.space.system).items():
+            x = _lifted_static(ctx, load, case)
+            for key in self.limits:
+                lim = self._limit_value(key)
+                if key in DOF_LABELS:
+                    yield x[DOF_LABELS.index(key)] / lim, -1.0, 1.0
+            mount_keys = [k for k in self.limits if k in MOUNT_AXES]
+            if mount_keys:
+                for d in _mount_deflections(ctx, x):
+                    for key in mount_keys:
+                        yield d[MOUNT_AXES.index(key)] / self._limit_value(key), -1.0, 1.0
+
+    def _rows(self, system: MountSystem) -> list[dict[str, Any]]:
+        from mountopt.analysis.static import static_deflection
+
+        rows = []
+        for case in self._cases(system):
+            st = static_deflection(system, case=case)
+            cg = st.cg_displacement
+            table = st.mounts
+            for key, lim in self.limits.items():
+                if key in DOF_LABELS:
+                    v = float(abs(cg[key]))
+                    shown = math.degrees(v) if key in ("rx", "ry", "rz") else v
+                    unit = "deg" if key in ("rx", "ry", "rz") else "m"
+                    item = f"{case}: C.G. {key}"
+                else:
+                    col = table[f"deflection_{key}_m"].abs()
+                    shown, unit = float(col.max()), "m"
+                    item = f"{case}: {key}, mount {col.idxmax()}"
+                rows.append(
+                    {
+                        "criterion": f"static deflection ({unit})",
+                        "item": item,
+                        "value": shown,
+                        "limit": f"<= {lim:g}",
+                        "ok": bool(shown <= lim * (1 + CHECK_RTOL)),
+                    }
+                )
+        return rows
+
+    def check(self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]) -> str | None:
+        bad = [
+            f"{r['item']} = {r['value']:.5g} over {r['limit']}"
+            for r in self._rows(system)
+            if not r["ok"]
+        ]
+        return "; ".join(bad) if bad else None
+
+    def report(
+        self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
+    ) -> list[dict[str, Any]]:
+        return self._rows(system)
+
+
+class RollAxisAlignment:
+    """The elastic roll axis within ``max_angle_deg`` of the torque roll axis.
+
+    With ``x = K^-1 [0; e]`` (lifted) and its rotation part ``theta``, the smooth condition
+    is ``theta . t >= cos(angle) |theta|`` for the unit TRA direction ``t = J^-1 e / |.|``.
+    """
+
+    name = "roll_axis"
+
+    def __init__(self, max_angle_deg: float, crank_axis: Sequence[float] | None = None) -> None:
+        if not isinstance(max_angle_deg, int | float) or not 0 < max_angle_deg < 90:
+            raise DesignError(
+                f"roll-axis angle must be between 0 and 90 degrees, got {max_angle_deg!r}"
+            )
+        self.max_angle_deg = float(max_angle_deg)
+        self.crank_axis = crank_axis
+
+    def build(self, ctx: Any) -> Iterable[tuple[Any, float, float]]:
+        import casadi as ca
+
+        from mountopt.analysis.roll_axis import _crank, torque_roll_axis
+
+        system = ctx.space.system
+        e = _crank(system, self.crank_axis)
+        t = torque_roll_axis(system, e)
+        x = _lifted_static(ctx, np.concatenate([np.zeros(3), e]), "roll_torque")
+        theta = x[3:]
+        cos_max = ctx.parameter("roll_axis_cos", math.cos(math.radians(self.max_angle_deg)))
+        norm = ca.sqrt(ca.sumsqr(theta) + 1e-30)
+        yield (ca.dot(theta, ca.DM(t)) - cos_max * norm) / norm, 0.0, math.inf
+
+    def _angle(self, system: MountSystem) -> float:
+        from mountopt.analysis.roll_axis import roll_axes
+
+        return roll_axes(system, self.crank_axis).elastic_to_tra_deg
+
+    def check(self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]) -> str | None:
+        limit = math.degrees(
+            math.acos(
+                float(values.get("roll_axis_cos", math.cos(math.radians(self.max_angle_deg))))
+            )
+        )
+        a = self._angle(system)
+        return (
+            None
+            if a <= limit + 1e-4
+            else f"elastic roll axis {a:.3f} deg from the TRA, over {limit:g} deg"
+        )
+
+    def report(
+        self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
+    ) -> list[dict[str, Any]]:
+        a = self._angle(system)
+        return [
+            {
+                "criterion": "roll axis (deg)",
+                "item": "elastic axis to TRA",
+                "value": a,
+                "limit": f"<= {self.max_angle_deg:g}",
+                "ok": bool(a <= self.max_angle_deg + 1e-4),
+            }
+        ]
