@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from mountopt.criteria.base import Criterion, row
 from mountopt.criteria.modes import (
     assignment_parameters,
     assignment_symbols,
@@ -25,7 +26,7 @@ SHARE_ATOL = 1e-6
 FREQ_RTOL = 1e-6
 
 
-class MinEnergyShare:
+class MinEnergyShare(Criterion):
     """Every mode keeps at least ``percent`` of its kinetic energy in its own DOF.
 
     The DOF of each mode is assigned one-to-one from the start design of each solve (see
@@ -72,29 +73,19 @@ class MinEnergyShare:
         own = shares[dof, np.arange(6)]
         return f, dof, own
 
-    def check(self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]) -> str | None:
-        limit = float(values.get("min_energy_share", self.fraction))
-        _, dof, own = self._shares(system)
-        low = [
-            f"mode {k + 1} ({DOF_LABELS[dof[k]]}) {100 * own[k]:.2f} %"
-            for k in range(6)
-            if own[k] < limit - SHARE_ATOL
-        ]
-        return f"energy share below {100 * limit:g} %: " + ", ".join(low) if low else None
-
-    def report(
+    def rows(
         self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
     ) -> list[dict[str, Any]]:
         limit = float(values.get("min_energy_share", self.fraction))
         f, dof, own = self._shares(system)
         return [
-            {
-                "criterion": "energy share (%)",
-                "item": f"mode {k + 1}: {DOF_NAMES[DOF_LABELS[dof[k]]]}, {f[k]:.3f} Hz",
-                "value": 100 * own[k],
-                "limit": f">= {100 * limit:g}",
-                "ok": bool(own[k] >= limit - SHARE_ATOL),
-            }
+            row(
+                "energy share (%)",
+                f"mode {k + 1}: {DOF_NAMES[DOF_LABELS[dof[k]]]}, {f[k]:.3f} Hz",
+                100 * own[k],
+                f">= {100 * limit:g}",
+                own[k] >= limit - SHARE_ATOL,
+            )
             for k in range(6)
         ]
 
@@ -113,7 +104,7 @@ def _check_window(dof: str, window: Any) -> tuple[float, float]:
     return lo, hi
 
 
-class FrequencyWindows:
+class FrequencyWindows(Criterion):
     """The mode whose dominant DOF is ``d`` lies in ``[lo_d, hi_d]`` Hz, per given ``d``.
 
     Which lifted mode is DOF ``d`` is decided at the start design of each solve; the check
@@ -146,39 +137,27 @@ class FrequencyWindows:
     ) -> dict[str, float]:
         return assignment_parameters(nlp, V0)
 
-    def _rows(self, system: MountSystem) -> list[dict[str, Any]]:
-        f, _, dof = final_assignment(system)
-        rows = []
-        for name, (lo, hi) in self.windows.items():
-            d = DOF_LABELS.index(name)
-            k = int(np.flatnonzero(dof == d)[0])
-            tol = FREQ_RTOL * hi
-            rows.append(
-                {
-                    "criterion": "frequency window (Hz)",
-                    "item": f"{DOF_NAMES[name]}: mode {k + 1}",
-                    "value": f[k],
-                    "limit": f"{lo:g} .. {hi:g}",
-                    "ok": bool(lo - tol <= f[k] <= hi + tol),
-                }
-            )
-        return rows
-
-    def check(self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]) -> str | None:
-        bad = [
-            f"{r['item']} at {r['value']:.4f} Hz outside {r['limit']}"
-            for r in self._rows(system)
-            if not r["ok"]
-        ]
-        return "; ".join(bad) if bad else None
-
-    def report(
+    def rows(
         self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
     ) -> list[dict[str, Any]]:
-        return self._rows(system)
+        f, _, dof = final_assignment(system)
+        out = []
+        for name, (lo, hi) in self.windows.items():
+            k = int(np.flatnonzero(dof == DOF_LABELS.index(name))[0])
+            tol = FREQ_RTOL * hi
+            out.append(
+                row(
+                    "frequency window (Hz)",
+                    f"{DOF_NAMES[name]}: mode {k + 1}",
+                    f[k],
+                    f"in {lo:g} .. {hi:g}",
+                    lo - tol <= f[k] <= hi + tol,
+                )
+            )
+        return out
 
 
-class MinSeparation:
+class MinSeparation(Criterion):
     """Adjacent natural frequencies at least ``hz`` apart: ``(f_i - f_j)^2 >= hz^2``, all pairs."""
 
     name = "separation"
@@ -195,30 +174,20 @@ class MinSeparation:
             for j in range(i + 1, 6):
                 yield (f[i] - f[j]) ** 2 - sep**2, 0.0, math.inf
 
-    def _gaps(self, system: MountSystem) -> np.ndarray:
-        from mountopt.analysis.modal import natural_frequencies
-
-        return np.diff(natural_frequencies(system))
-
-    def check(self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]) -> str | None:
-        sep = float(values.get("min_separation", self.hz))
-        gaps = self._gaps(system)
-        if gaps.min() < sep * (1 - FREQ_RTOL) - 1e-9:
-            return f"adjacent frequencies {gaps.min():.4f} Hz apart, below {sep:g} Hz"
-        return None
-
-    def report(
+    def rows(
         self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
     ) -> list[dict[str, Any]]:
+        from mountopt.analysis.modal import natural_frequencies
+
         sep = float(values.get("min_separation", self.hz))
-        gaps = self._gaps(system)
+        gaps = np.diff(natural_frequencies(system))
         return [
-            {
-                "criterion": "separation (Hz)",
-                "item": f"modes {k + 1}-{k + 2}",
-                "value": g,
-                "limit": f">= {sep:g}",
-                "ok": bool(g >= sep * (1 - FREQ_RTOL) - 1e-9),
-            }
+            row(
+                "separation (Hz)",
+                f"modes {k + 1}-{k + 2}",
+                g,
+                f">= {sep:g}",
+                g >= sep * (1 - FREQ_RTOL) - 1e-9,
+            )
             for k, g in enumerate(gaps)
         ]

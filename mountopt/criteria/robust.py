@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from mountopt.criteria.base import Criterion, row
 from mountopt.errors import DesignError
 from mountopt.model.assembly import mount_stiffness_matrices
 from mountopt.model.backend import CasadiOps
@@ -51,7 +52,7 @@ def interval_clear(f: np.ndarray, tolerance: float, lo: float, hi: float) -> np.
     return (high <= lo) | (low >= hi)
 
 
-class RobustClearance:
+class RobustClearance(Criterion):
     """Every frequency outside the band for every stiffness factor in ``[1 - x, 1 + x]``.
 
     Parameters
@@ -113,28 +114,7 @@ class RobustClearance:
         hi = float(values["f_hi"]) + float(values.get("margin", 0.0))
         return float(values.get("robust_stiffness", self.tolerance)), lo, hi
 
-    def check(self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]) -> str | None:
-        from mountopt.analysis.modal import natural_frequencies
-
-        x, lo, hi = self._values(system, values)
-        f = natural_frequencies(system)
-        ok = interval_clear(f, x, lo, hi)
-        corners = corner_frequencies(system, x)
-        inside = (corners > lo) & (corners < hi)
-        problems = []
-        if not ok.all():
-            problems.append(
-                f"with +-{100 * x:g} % stiffness, modes "
-                f"{[int(k) + 1 for k in np.flatnonzero(~ok)]} reach the band"
-            )
-        if inside.any():
-            problems.append(
-                f"{int(inside.any(axis=1).sum())} of {len(corners)} stiffness corners "
-                "have a frequency in the band"
-            )
-        return "; ".join(problems) if problems else None
-
-    def report(
+    def rows(
         self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
     ) -> list[dict[str, Any]]:
         from mountopt.analysis.modal import natural_frequencies
@@ -142,16 +122,26 @@ class RobustClearance:
         x, lo, hi = self._values(system, values)
         f = natural_frequencies(system)
         ok = interval_clear(f, x, lo, hi)
-        rows = []
-        for k in range(6):
-            a, b = f[k] * math.sqrt(1 - x), f[k] * math.sqrt(1 + x)
-            rows.append(
-                {
-                    "criterion": f"robust clearance, +-{100 * x:g} % stiffness (Hz)",
-                    "item": f"mode {k + 1}: {a:.3f} .. {b:.3f}",
-                    "value": f[k],
-                    "limit": f"outside {lo:g} .. {hi:g}",
-                    "ok": bool(ok[k]),
-                }
+        name = f"robust clearance, +-{100 * x:g} % stiffness (Hz)"
+        out = [
+            row(
+                name,
+                f"mode {k + 1}: {f[k] * math.sqrt(1 - x):.3f} .. {f[k] * math.sqrt(1 + x):.3f}",
+                f[k],
+                f"outside {lo:g} .. {hi:g}",
+                ok[k],
             )
-        return rows
+            for k in range(6)
+        ]
+        corners = corner_frequencies(system, x)
+        hit = int(((corners > lo) & (corners < hi)).any(axis=1).sum())
+        out.append(
+            row(
+                name,
+                f"stiffness corners with a frequency in the band (of {len(corners)})",
+                hit,
+                "= 0",
+                hit == 0,
+            )
+        )
+        return out

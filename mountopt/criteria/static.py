@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from mountopt.criteria.base import Criterion, row
 from mountopt.errors import DesignError, did_you_mean
 from mountopt.model.assembly import mount_transform, rotation_matrix
 from mountopt.model.backend import CasadiOps
@@ -55,7 +56,7 @@ def _mount_deflections(ctx: Any, x: Any) -> list[Any]:
     return out
 
 
-class StaticDeflectionLimits:
+class StaticDeflectionLimits(Criterion):
     """Limits on static deflection under every load case (gravity and the problem's).
 
     Parameters
@@ -116,10 +117,12 @@ class StaticDeflectionLimits:
                     for key in mount_keys:
                         yield d[MOUNT_AXES.index(key)] / self._limit_value(key), -1.0, 1.0
 
-    def _rows(self, system: MountSystem) -> list[dict[str, Any]]:
+    def rows(
+        self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
+    ) -> list[dict[str, Any]]:
         from mountopt.analysis.static import static_deflection
 
-        rows = []
+        out = []
         for case in self._cases(system):
             st = static_deflection(system, case=case)
             cg = st.cg_displacement
@@ -127,39 +130,26 @@ class StaticDeflectionLimits:
             for key, lim in self.limits.items():
                 if key in DOF_LABELS:
                     v = float(abs(cg[key]))
-                    shown = math.degrees(v) if key in ("rx", "ry", "rz") else v
-                    unit = "deg" if key in ("rx", "ry", "rz") else "m"
+                    rotation = key in ("rx", "ry", "rz")
+                    shown, unit = (math.degrees(v), "deg") if rotation else (v, "m")
                     item = f"{case}: C.G. {key}"
                 else:
                     col = table[f"deflection_{key}_m"].abs()
                     shown, unit = float(col.max()), "m"
                     item = f"{case}: {key}, mount {col.idxmax()}"
-                rows.append(
-                    {
-                        "criterion": f"static deflection ({unit})",
-                        "item": item,
-                        "value": shown,
-                        "limit": f"<= {lim:g}",
-                        "ok": bool(shown <= lim * (1 + CHECK_RTOL)),
-                    }
+                out.append(
+                    row(
+                        f"static deflection ({unit})",
+                        item,
+                        shown,
+                        f"<= {lim:g}",
+                        shown <= lim * (1 + CHECK_RTOL),
+                    )
                 )
-        return rows
-
-    def check(self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]) -> str | None:
-        bad = [
-            f"{r['item']} = {r['value']:.5g} over {r['limit']}"
-            for r in self._rows(system)
-            if not r["ok"]
-        ]
-        return "; ".join(bad) if bad else None
-
-    def report(
-        self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
-    ) -> list[dict[str, Any]]:
-        return self._rows(system)
+        return out
 
 
-class RollAxisAlignment:
+class RollAxisAlignment(Criterion):
     """The elastic roll axis within ``max_angle_deg`` of the torque roll axis.
 
     With ``x = K^-1 [0; e]`` (lifted) and its rotation part ``theta``, the smooth condition
@@ -190,34 +180,14 @@ class RollAxisAlignment:
         norm = ca.sqrt(ca.sumsqr(theta) + 1e-30)
         yield (ca.dot(theta, ca.DM(t)) - cos_max * norm) / norm, 0.0, math.inf
 
-    def _angle(self, system: MountSystem) -> float:
-        from mountopt.analysis.roll_axis import roll_axes
-
-        return roll_axes(system, self.crank_axis).elastic_to_tra_deg
-
-    def check(self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]) -> str | None:
-        limit = math.degrees(
-            math.acos(
-                float(values.get("roll_axis_cos", math.cos(math.radians(self.max_angle_deg))))
-            )
-        )
-        a = self._angle(system)
-        return (
-            None
-            if a <= limit + 1e-4
-            else f"elastic roll axis {a:.3f} deg from the TRA, over {limit:g} deg"
-        )
-
-    def report(
+    def rows(
         self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
     ) -> list[dict[str, Any]]:
-        a = self._angle(system)
+        from mountopt.analysis.roll_axis import roll_axes
+
+        default = math.cos(math.radians(self.max_angle_deg))
+        limit = math.degrees(math.acos(float(values.get("roll_axis_cos", default))))
+        a = roll_axes(system, self.crank_axis).elastic_to_tra_deg
         return [
-            {
-                "criterion": "roll axis (deg)",
-                "item": "elastic axis to TRA",
-                "value": a,
-                "limit": f"<= {self.max_angle_deg:g}",
-                "ok": bool(a <= self.max_angle_deg + 1e-4),
-            }
+            row("roll axis (deg)", "elastic axis to TRA", a, f"<= {limit:g}", a <= limit + 1e-4)
         ]

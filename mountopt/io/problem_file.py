@@ -155,6 +155,35 @@ def _string(ctx: _Context, key: str, value: Any) -> str:
     return value
 
 
+def _table_array(
+    ctx: _Context,
+    data: Mapping[str, Any],
+    name: str,
+    valid: set[str],
+    required_keys: tuple[str, ...],
+    *,
+    required: bool = False,
+) -> list[tuple[int, str, dict[str, Any]]]:
+    """Validated ``[[name]]`` tables as ``(index, key, fields)``."""
+    raw = data.get(name)
+    if raw is None:
+        if required:
+            raise ctx.error(name, f"missing key: no [[{name}]]; at least one is needed")
+        return []
+    if not isinstance(raw, list):
+        raise ctx.error(name, f"expected an array of tables ([[{name}]])")
+    out = []
+    for i, table in enumerate(raw):
+        key = f"{name}[{i}]"
+        _require_table(ctx, key, table)
+        _check_keys(ctx, key, table, valid)
+        for k in required_keys:
+            if k not in table:
+                raise ctx.error(f"{key}.{k}", "missing key")
+        out.append((i, key, dict(table)))
+    return out
+
+
 def system_from_dict(
     data: Mapping[str, Any], path: object = "<problem>", text: str | None = None
 ) -> MountSystem:
@@ -177,38 +206,19 @@ def system_from_dict(
     except InvalidSystemError as exc:
         raise ctx.error(exc.key, exc.message) from None
 
-    raw_mounts = data.get("mounts")
-    if raw_mounts is None:
-        raise ctx.error("mounts", "missing key: no [[mounts]]; at least one mount is needed")
-    if not isinstance(raw_mounts, list):
-        raise ctx.error("mounts", "expected an array of tables ([[mounts]])")
     mounts = []
-    for i, m in enumerate(raw_mounts):
-        key = f"mounts[{i}]"
-        _require_table(ctx, key, m)
-        _check_keys(ctx, key, m, MOUNT_KEYS)
-        for k in MOUNT_REQUIRED:
-            if k not in m:
-                raise ctx.error(f"{key}.{k}", "missing key")
-        fields = dict(m)
+    for i, key, fields in _table_array(
+        ctx, data, "mounts", MOUNT_KEYS, MOUNT_REQUIRED, required=True
+    ):
         fields.setdefault("name", str(i + 1))
         try:
             mounts.append(Mount(**fields))
         except InvalidSystemError as exc:
             raise ctx.error(key + exc.key.removeprefix("mount"), exc.message) from None
-
-    raw_cases = data.get("load_cases", [])
-    if not isinstance(raw_cases, list):
-        raise ctx.error("load_cases", "expected an array of tables ([[load_cases]])")
     cases = []
-    for i, c in enumerate(raw_cases):
-        key = f"load_cases[{i}]"
-        _require_table(ctx, key, c)
-        _check_keys(ctx, key, c, LOAD_CASE_KEYS)
-        if "name" not in c:
-            raise ctx.error(f"{key}.name", "missing key")
+    for _, key, fields in _table_array(ctx, data, "load_cases", LOAD_CASE_KEYS, ("name",)):
         try:
-            cases.append(LoadCase(**c))
+            cases.append(LoadCase(**fields))
         except InvalidSystemError as exc:
             raise ctx.error(key + exc.key.removeprefix("load_case"), exc.message) from None
 
