@@ -29,7 +29,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     from mountopt import __version__
-    from mountopt.cli import analyze, optimize, problems, sweep
+    from mountopt.cli import analyze, bench, optimize, problems, sweep
 
     parser = _Parser(
         prog="mountopt",
@@ -39,13 +39,18 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(
         dest="command", metavar="COMMAND", required=True, parser_class=_Parser
     )
-    for module in (analyze, optimize, sweep, problems):
+    for module in (analyze, optimize, sweep, problems, bench):
         module.add_parser(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 1 result not a success, 2 bad input)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["bench"]:  # the benchmark has its own parser (python -m mountopt.bench)
+        from mountopt.bench.runner import main as bench_main
+
+        return bench_main(argv[1:])
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -275,6 +275,7 @@ class RawSolve:
     iterations: int
     solve_time_s: float
     max_constraint_violation: float
+    evaluations: int = 0  # objective evaluations (IPOPT's n_call_nlp_f)
     start_parameters: Mapping[str, float] = dataclasses.field(default_factory=dict)
 
 
@@ -501,6 +502,7 @@ class RedesignNLP:
             status=from_ipopt(ret),
             return_status=ret,
             iterations=int(stats.get("iter_count", 0)),
+            evaluations=int(stats.get("n_call_nlp_f", 0)),
             solve_time_s=elapsed,
             max_constraint_violation=viol,
             start_parameters=per_start,

@@ -341,6 +341,7 @@ class Redesign:
                     "P": c.P,
                     "n_in_band": int(count_in_band(c.frequencies_hz, *band)),
                     "iterations": c.raw.iterations,
+                    "evaluations": c.raw.evaluations,
                     "solve_time_s": c.raw.solve_time_s,
                     "frequency_check_error_hz": c.error_hz,
                     "return_status": c.raw.return_status,

@@ -1,0 +1,1 @@
+"""Benchmark: mountopt against the 1985 method and scipy, side by side in one run."""

@@ -1,0 +1,132 @@
+"""The baseline a user would write instead of mountopt: scipy.optimize on the same problem.
+
+Same design space, same normalised changes, same objective and constraints, same guard
+beyond the band edges; eigenvalues from :func:`scipy.linalg.eigh` of the numpy assembly at
+every evaluation; gradients by finite differences (scipy's default), as the paper did with
+IMSL ZXMIN. Solves are re-checked exactly like mountopt's.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from mountopt.optimize.design import DesignSpace
+from mountopt.optimize.nlp import CLEARANCE_GUARD_HZ
+from mountopt.optimize.penalties import band_penalty, size_penalty
+
+__all__ = ["BaselineResult", "ScipyRedesign"]
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class BaselineResult:
+    E: np.ndarray
+    success: bool  # scipy's own flag (checked separately)
+    message: str
+    iterations: int
+    evaluations: int  # objective evaluations, finite differences included
+    eigensolutions: int  # eigh calls, all of them
+    solve_time_s: float
+
+
+class ScipyRedesign:
+    """clear-band (SLSQP), robust clear-band (SLSQP, one eigh per stiffness corner) and the
+    paper's penalty (BFGS) with scipy."""
+
+    def __init__(
+        self, space: DesignSpace, band: Sequence[float], robust: float | None = None
+    ) -> None:
+        self.space = space
+        self.lo, self.hi = (float(v) for v in band)
+        self.mass = space.system.mass_matrix()
+        self.robust = robust
+        self.eigh_calls = 0
+        # the mountopt NLP's guard, so both methods aim at the same strictly-clear target
+        self.w_lo = (TWO_PI * (self.lo - CLEARANCE_GUARD_HZ)) ** 2
+        self.w_hi = (TWO_PI * (self.hi + CLEARANCE_GUARD_HZ)) ** 2
+        n = len(space.system.mounts)
+        self.corners = list(itertools.product([-1.0, 1.0], repeat=n)) if robust else [None]
+
+    def _stiffness(self, E: np.ndarray, corner: Sequence[float] | None) -> np.ndarray:
+        if corner is None:
+            return self.space.stiffness_matrix(E)
+        from mountopt.model.assembly import mount_stiffness_matrices
+
+        positions, rates, angles = self.space.design_arrays(E)
+        parts = mount_stiffness_matrices(positions, rates, angles, self.space.system.body.cg)
+        return sum((1.0 + c * self.robust) * k for c, k in zip(corner, parts, strict=True))
+
+    def eigenvalues(self, E: np.ndarray, corner: Sequence[float] | None = None) -> np.ndarray:
+        self.eigh_calls += 1
+        return scipy.linalg.eigh(self._stiffness(E, corner), self.mass, eigvals_only=True)
+
+    def frequencies(self, E: np.ndarray) -> np.ndarray:
+        return np.sqrt(np.clip(self.eigenvalues(E), 0.0, None)) / TWO_PI
+
+    def _clearance(self, E: np.ndarray) -> np.ndarray:
+        # (lambda - w_lo)(lambda - w_hi) >= 0 per eigenvalue, scaled to order one
+        out = [
+            (lam - self.w_lo) * (lam - self.w_hi) / self.w_hi**2
+            for c in self.corners
+            for lam in self.eigenvalues(E, c)
+        ]
+        return np.array(out)
+
+    def _bounds(self) -> list[tuple[float | None, float | None]]:
+        return [
+            (None if math.isinf(lo) else lo, None if math.isinf(hi) else hi)
+            for lo, hi in zip(self.space.lower, self.space.upper, strict=True)
+        ]
+
+    def clear_band(self, E0: np.ndarray, maxiter: int = 500) -> BaselineResult:
+        self.eigh_calls = 0
+        t0 = time.perf_counter()
+        res = scipy.optimize.minimize(
+            lambda E: float(E @ E),
+            E0,
+            method="SLSQP",
+            bounds=self._bounds(),
+            constraints=[{"type": "ineq", "fun": self._clearance}],
+            options={"maxiter": maxiter},
+        )
+        dt = time.perf_counter() - t0
+        return BaselineResult(
+            res.x,
+            bool(res.success),
+            str(res.message),
+            int(res.nit),
+            int(res.nfev),
+            self.eigh_calls,
+            dt,
+        )
+
+    def penalty(self, E0: np.ndarray, weights: Sequence[float] = (1.0, 0.01)) -> BaselineResult:
+        a, b = weights
+        self.eigh_calls = 0
+
+        def P(E: np.ndarray) -> float:
+            return a * float(band_penalty(self.frequencies(E), self.lo, self.hi)) + b * float(
+                size_penalty(E)
+            )
+
+        t0 = time.perf_counter()
+        res = scipy.optimize.minimize(P, E0, method="BFGS")
+        dt = time.perf_counter() - t0
+        return BaselineResult(
+            res.x,
+            bool(res.success),
+            str(res.message),
+            int(res.nit),
+            int(res.nfev),
+            self.eigh_calls,
+            dt,
+        )

@@ -1,0 +1,492 @@
+"""``python -m mountopt.bench``: mountopt against the 1985 method and scipy, in one run.
+
+Every case runs mountopt and the baseline from the same seeded starts on the same machine,
+in this process, and checks every answer with eigh. Times are per solve (the optimiser call
+alone; mountopt's one-off NLP build is reported apart). Ratios compare medians measured here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import math
+import os
+import platform
+import sys
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["CASES", "main", "run_benchmark"]
+
+BAND = (9.0, 13.5)
+
+
+@dataclass
+class Method:
+    """One method's solves on one case."""
+
+    case: str
+    method: str
+    variables: int
+    eigenproblems: int
+    solves: list[dict[str, Any]] = field(default_factory=list)
+    build_time_s: float = 0.0
+    note: str = ""
+
+    def row(self) -> dict[str, Any]:
+        df = pd.DataFrame(self.solves)
+        ok = df[df["success"]] if not df.empty else df
+        best = ok.loc[ok["objective"].idxmin()] if not ok.empty else None
+        return {
+            "case": self.case,
+            "method": self.method,
+            "variables": self.variables,
+            "eigenproblems": self.eigenproblems,
+            "solves": len(df),
+            "success_rate": float(df["success"].mean()) if len(df) else math.nan,
+            "median_time_s": float(df["time_s"].median()),
+            "max_time_s": float(df["time_s"].max()),
+            "build_time_s": self.build_time_s,
+            "median_evaluations": float(df["evaluations"].median()),
+            "median_iterations": float(df["iterations"].median()),
+            "best_objective": float(best["objective"]) if best is not None else math.nan,
+            "median_objective": float(ok["objective"].median()) if not ok.empty else math.nan,
+            "max_change_position_mm": 1e3 * float(best["position"])
+            if best is not None
+            else math.nan,
+            "max_change_stiffness_pct": 100 * float(best["stiffness"])
+            if best is not None
+            else math.nan,
+            "max_change_orientation_deg": float(best["orientation"])
+            if best is not None
+            else math.nan,
+            "best_n_in_band": int(best["n_in_band"]) if best is not None else -1,
+            "note": self.note,
+        }
+
+
+def _largest(space: Any, E: np.ndarray) -> dict[str, float]:
+    groups = space.groups_of()
+    out = {}
+    for g in ("position", "stiffness", "orientation"):
+        mask = groups == g
+        out[g] = float(np.abs(E[mask] * space.scale_vector[mask]).max()) if mask.any() else 0.0
+    return out
+
+
+def _verify(
+    space: Any, E: np.ndarray, kind: str, robust: float | None
+) -> tuple[bool, float, int, float]:
+    """eigh check shared by both methods: (clear?, F, n_in_band, objective)."""
+    from mountopt.analysis.modal import natural_frequencies
+    from mountopt.criteria.robust import corner_frequencies, interval_clear
+    from mountopt.optimize.penalties import band_penalty, count_in_band, size_penalty
+
+    system = space.system_at(E)
+    f = natural_frequencies(system)
+    F = float(band_penalty(f, *BAND))
+    n_in = int(count_in_band(f, *BAND))
+    if kind == "penalty":
+        return True, F, n_in, F + 0.01 * float(size_penalty(E))
+    clear = n_in == 0 and bool(np.all((f <= BAND[0]) | (f >= BAND[1])))
+    if robust:
+        corners = corner_frequencies(system, robust)
+        clear = clear and not np.any((corners > BAND[0]) & (corners < BAND[1]))
+        clear = clear and bool(interval_clear(f, robust, *BAND).all())
+    return clear, F, n_in, float(E @ E)
+
+
+def _run_mountopt(
+    name: str,
+    system: Any,
+    kind: str,
+    vary: Sequence[str],
+    starts: np.ndarray,
+    robust: float | None = None,
+    method: str = "interval",
+    hessian: str = "exact",
+    label: str = "mountopt (IPOPT, exact derivatives)",
+) -> Method:
+    from mountopt.criteria import RobustClearance
+    from mountopt.optimize.solve import Redesign
+
+    constraints = [RobustClearance(robust, method)] if robust else []
+    t0 = time.perf_counter()
+    redesign = Redesign(
+        system,
+        "clear-band" if kind != "penalty" else "penalty",
+        vary=vary,
+        constraints=constraints,
+        hessian=hessian,
+    )
+    build = time.perf_counter() - t0
+    blocks = len(redesign.nlp.context.blocks)
+    m = Method(name, label, redesign.space.size, blocks, build_time_s=build)
+    for E0 in starts:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = redesign.solve(BAND, start_designs=E0[None], raise_on_failure=False)
+        clear, F, n_in, objective = _verify(redesign.space, r.E, kind, robust)
+        row = r.starts.iloc[0]
+        m.solves.append(
+            {
+                "success": bool(r.success and clear),
+                "time_s": float(row["solve_time_s"]),
+                "evaluations": int(row["evaluations"]),
+                "iterations": int(row["iterations"]),
+                "objective": objective,
+                "F": F,
+                "n_in_band": n_in,
+                **_largest(redesign.space, r.E),
+            }
+        )
+    return m
+
+
+def _run_scipy(
+    name: str,
+    system: Any,
+    kind: str,
+    vary: Sequence[str],
+    starts: np.ndarray,
+    robust: float | None = None,
+) -> Method:
+    from mountopt.bench.baseline import ScipyRedesign
+    from mountopt.optimize.design import DesignSpace
+
+    space = DesignSpace(system, vary=tuple(vary))
+    base = ScipyRedesign(space, BAND, robust=robust)
+    label = (
+        "scipy BFGS, finite differences" if kind == "penalty" else "scipy SLSQP, finite differences"
+    )
+    m = Method(name, label, space.size, len(base.corners))
+    for E0 in starts:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = base.penalty(E0) if kind == "penalty" else base.clear_band(E0)
+        clear, F, n_in, objective = _verify(space, r.E, kind, robust)
+        m.solves.append(
+            {
+                "success": bool(r.success and clear),
+                "time_s": r.solve_time_s,
+                "evaluations": r.evaluations,
+                "iterations": r.iterations,
+                "objective": objective,
+                "F": F,
+                "n_in_band": n_in,
+                **_largest(space, r.E),
+            }
+        )
+    return m
+
+
+def _starts(system: Any, vary: Sequence[str], n: int, seed: int) -> np.ndarray:
+    from mountopt.optimize.design import DesignSpace
+    from mountopt.optimize.solve import start_points
+
+    return start_points(DesignSpace(system, vary=tuple(vary)), n, seed)
+
+
+def case_optimizer(
+    name: str,
+    kind: str,
+    vary: Sequence[str],
+    n_starts: int,
+    seed: int,
+    robust: float | None = None,
+    extra: bool = False,
+) -> list[Method]:
+    from mountopt.io.problem_file import load_problem
+
+    system = load_problem("v6_diesel")
+    starts = _starts(system, vary, n_starts, seed)
+    if robust:
+        out = [
+            _run_mountopt(
+                name,
+                system,
+                kind,
+                vary,
+                starts,
+                robust,
+                "corners",
+                label="mountopt (IPOPT, 16 corner eigenproblems)",
+            ),
+            _run_mountopt(
+                name,
+                system,
+                kind,
+                vary,
+                starts,
+                robust,
+                "interval",
+                label="mountopt (IPOPT, exact interval form)",
+            ),
+        ]
+    else:
+        out = [_run_mountopt(name, system, kind, vary, starts)]
+    if extra:
+        out.append(
+            _run_mountopt(
+                name,
+                system,
+                kind,
+                vary,
+                starts,
+                hessian="limited-memory",
+                label="mountopt (IPOPT, L-BFGS Hessian)",
+            )
+        )
+    out.append(_run_scipy(name, system, kind, vary, starts, robust))
+    return out
+
+
+def case_sweep(points: int) -> list[dict[str, Any]]:
+    from mountopt.io.problem_file import load_problem
+    from mountopt.studies.sweep import sweep
+
+    system = load_problem("v6_diesel")
+    rows = []
+    cores = os.cpu_count() or 1
+    for jobs in sorted({1, cores}):
+        t0 = time.perf_counter()
+        r = sweep(system, BAND, "weights", points=points, jobs=jobs, progress=False)
+        wall = time.perf_counter() - t0
+        ok = r.table["success"].astype(str).str.lower().eq("true").mean()
+        rows.append(
+            {
+                "case": f"5. {points}-point weighted-sum sweep",
+                "method": f"jobs={jobs}",
+                "wall_time_s": wall,
+                "success_rate": float(ok),
+            }
+        )
+    return rows
+
+
+def case_throughput(batch: int) -> list[dict[str, Any]]:
+    from mountopt.analysis.batch import frequencies_batch
+    from mountopt.analysis.modal import natural_frequencies
+    from mountopt.io.problem_file import load_problem
+
+    system = load_problem("v6_diesel")
+    n_one = 2000
+    t0 = time.perf_counter()
+    for _ in range(n_one):
+        natural_frequencies(system)
+    one = n_one / (time.perf_counter() - t0)
+    rng = np.random.default_rng(0)
+    rates = system.rates[None] * rng.uniform(0.8, 1.2, size=(batch, 4, 3))
+    positions = system.positions[None] + rng.uniform(-0.01, 0.01, size=(batch, 4, 3))
+    angles = system.orientations[None] + rng.uniform(-10, 10, size=(batch, 4, 3))
+    t0 = time.perf_counter()
+    f = frequencies_batch(system, positions, rates, angles)
+    batched = batch / (time.perf_counter() - t0)
+    check = natural_frequencies(
+        system.with_design(positions=positions[-1], rates=rates[-1], orientations=angles[-1])
+    )
+    agree = bool(np.allclose(f[-1], check, rtol=1e-10))
+    return [
+        {
+            "case": "6. analysis throughput",
+            "method": "one design (assembly + scipy eigh)",
+            "designs_per_s": one,
+            "agrees": True,
+        },
+        {
+            "case": "6. analysis throughput",
+            "method": f"batch of {batch} (vectorised assembly + eigvalsh)",
+            "designs_per_s": batched,
+            "agrees": agree,
+        },
+    ]
+
+
+CASES = ("1", "2", "3", "4", "5", "6", "7")
+
+
+def run_benchmark(
+    quick: bool = False,
+    cases: Sequence[str] = CASES,
+    seed: int = 0,
+    log: Callable[[str], None] | None = None,
+) -> dict[str, pd.DataFrame]:
+    """Run the cases; returns ``{"optimizers": ..., "sweep": ..., "throughput": ...}``."""
+    log = log or (lambda s: None)
+    n = 3 if quick else 20
+    methods: list[Method] = []
+    if "1" in cases:
+        log("case 1: clear-band, orientation only")
+        methods += case_optimizer(
+            "1. clear-band, orientation only", "clear-band", ["orientation"], n, seed
+        )
+    if "2" in cases or "7" in cases:
+        log("case 2: clear-band, all groups")
+        methods += case_optimizer(
+            "2. clear-band, all groups",
+            "clear-band",
+            ["position", "stiffness", "orientation"],
+            n,
+            seed,
+            extra="7" in cases,
+        )
+    if "3" in cases:
+        log("case 3: the paper's penalty, all groups")
+        methods += case_optimizer(
+            "3. penalty (paper), all groups",
+            "penalty",
+            ["position", "stiffness", "orientation"],
+            n,
+            seed,
+        )
+    if "4" in cases:
+        log("case 4: robust clear-band, +-10 % stiffness")
+        methods += case_optimizer(
+            "4. robust clear-band +-10 % stiffness, all groups",
+            "robust",
+            ["position", "stiffness", "orientation"],
+            2 if quick else n,
+            seed,
+            robust=0.10,
+        )
+    opt = pd.DataFrame([m.row() for m in methods])
+    if not opt.empty:
+        opt["speedup_vs_baseline"] = np.nan
+        for _, grp in opt.groupby("case"):
+            base = grp[grp["method"].str.startswith("scipy")]["median_time_s"]
+            if len(base):
+                opt.loc[grp.index, "speedup_vs_baseline"] = (
+                    float(base.iloc[0]) / grp["median_time_s"]
+                )
+    out = {"optimizers": opt}
+    if "5" in cases:
+        log("case 5: sweep")
+        out["sweep"] = pd.DataFrame(case_sweep(10 if quick else 50))
+    if "6" in cases:
+        log("case 6: analysis throughput")
+        out["throughput"] = pd.DataFrame(case_throughput(20_000 if quick else 100_000))
+    return out
+
+
+OPT_COLUMNS = (
+    ("case", "case", "{}"),
+    ("method", "method", "{}"),
+    ("vars", "variables", "{}"),
+    ("eig. problems", "eigenproblems", "{}"),
+    ("success", "success_pct", "{:.0f} %"),
+    ("median ms/solve", "median_ms", "{:.1f}"),
+    ("max ms", "max_ms", "{:.1f}"),
+    ("speed-up", "speedup_vs_baseline", "{:.1f}x"),
+    ("median evals", "median_evaluations", "{:.0f}"),
+    ("median iters", "median_iterations", "{:.0f}"),
+    ("best objective", "best_objective", "{:.4g}"),
+    ("median objective", "median_objective", "{:.4g}"),
+    ("largest change (mm, %, deg)", "changes", "{}"),
+    ("in band (best)", "best_n_in_band", "{}"),
+)
+
+
+def _md_table(rows: list[dict[str, Any]], columns: Sequence[tuple[str, str, str]]) -> list[str]:
+    head = "| " + " | ".join(c[0] for c in columns) + " |"
+    rule = "|" + "---|" * len(columns)
+    body = ["| " + " | ".join(fmt.format(r[key]) for _, key, fmt in columns) + " |" for r in rows]
+    return [head, rule, *body]
+
+
+def markdown(results: dict[str, pd.DataFrame]) -> str:
+    """The results as markdown tables."""
+    lines = [
+        f"mountopt benchmark on {platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}",
+        "",
+    ]
+    opt = results.get("optimizers")
+    if opt is not None and not opt.empty:
+        rows = []
+        for r in opt.to_dict(orient="records"):
+            r["success_pct"] = 100 * r["success_rate"]
+            r["median_ms"], r["max_ms"] = 1e3 * r["median_time_s"], 1e3 * r["max_time_s"]
+            r["changes"] = (
+                f"{r['max_change_position_mm']:.1f}, {r['max_change_stiffness_pct']:.1f}, "
+                f"{r['max_change_orientation_deg']:.1f}"
+            )
+            rows.append(r)
+        lines += _md_table(rows, OPT_COLUMNS)
+        builds = [
+            f"case {r['case'].split('.')[0]} {r['method']}: {1e3 * r['build_time_s']:.0f} ms"
+            for r in rows
+            if r["build_time_s"] > 0
+        ]
+        if builds:
+            lines += [
+                "",
+                "mountopt builds each NLP once (not in the times above): " + "; ".join(builds),
+            ]
+    sw = results.get("sweep")
+    if sw is not None and not sw.empty:
+        rows = [{**r, "success_pct": 100 * r["success_rate"]} for r in sw.to_dict(orient="records")]
+        cols = (
+            ("case", "case", "{}"),
+            ("jobs", "method", "{}"),
+            ("wall time (s)", "wall_time_s", "{:.2f}"),
+            ("success", "success_pct", "{:.0f} %"),
+        )
+        lines += ["", *_md_table(rows, cols)]
+    tp = results.get("throughput")
+    if tp is not None and not tp.empty:
+        cols = (
+            ("case", "case", "{}"),
+            ("what", "method", "{}"),
+            ("designs per second", "designs_per_s", "{:,.0f}"),
+        )
+        lines += ["", *_md_table(tp.to_dict(orient="records"), cols)]
+    return "\n".join(lines)
+
+
+def to_csv(results: dict[str, pd.DataFrame]) -> str:
+    frames = []
+    for part, df in results.items():
+        if df is not None and not df.empty:
+            frames.append(df.assign(part=part))
+    buf = io.StringIO()
+    pd.concat(frames, ignore_index=True).to_csv(buf, index=False)
+    return buf.getvalue()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from mountopt.io.atomic import write_text_atomic
+
+    p = argparse.ArgumentParser(
+        prog="python -m mountopt.bench", description=__doc__.splitlines()[0]
+    )
+    p.add_argument(
+        "--quick", action="store_true", help="a reduced run (3 starts, small sweep and batch)"
+    )
+    p.add_argument(
+        "--cases", nargs="+", default=list(CASES), choices=CASES, help="cases to run (default all)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the starts (default 0)")
+    p.add_argument("--out", default="bench.csv", help="CSV of the results (default bench.csv)")
+    p.add_argument("--force", action="store_true", help="overwrite --out")
+    args = p.parse_args(argv)
+    from pathlib import Path
+
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        print(
+            f"mountopt bench: error: {out}: exists; pass --force to overwrite it", file=sys.stderr
+        )
+        return 2
+    results = run_benchmark(
+        args.quick, args.cases, args.seed, log=lambda s: print(s, file=sys.stderr)
+    )
+    print(markdown(results))
+    write_text_atomic(out, to_csv(results), overwrite=True)
+    print(f"\nwrote {out}", file=sys.stderr)
+    return 0

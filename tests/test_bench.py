@@ -1,0 +1,33 @@
+"""The benchmark keeps working: ``--quick`` runs every case; results are asserted, never times."""
+
+import pandas as pd
+import pytest
+
+
+@pytest.mark.slow
+def test_quick_benchmark(tmp_path, capsys):
+    from mountopt.cli import main
+
+    out = tmp_path / "bench.csv"
+    assert main(["bench", "--quick", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| case | method |" in text
+    df = pd.read_csv(out)
+    opt = df[df["part"] == "optimizers"]
+    ours = opt[opt["method"].str.startswith("mountopt")]
+    base = opt[opt["method"].str.startswith("scipy")]
+    assert set(opt["case"].str[:2]) == {"1.", "2.", "3.", "4."}
+    assert (ours["success_rate"] == 1.0).all()
+    for case, grp in opt.groupby("case"):
+        best_ours = grp[grp["method"].str.startswith("mountopt")]["best_objective"].min()
+        best_base = grp[grp["method"].str.startswith("scipy")]["best_objective"].min()
+        # same or better redesign than the baseline (1e-6: both stop at their tolerances)
+        assert best_ours <= best_base * (1 + 1e-6) + 1e-9, case
+    assert (ours["best_n_in_band"][~ours["case"].str.startswith("3.")] == 0).all()
+    assert len(base) == 4
+    sweep = df[df["part"] == "sweep"]
+    assert (sweep["success_rate"] == 1.0).all()
+    tp = df[df["part"] == "throughput"]
+    assert tp["agrees"].astype(str).str.lower().eq("true").all()
+    # refuses to overwrite
+    assert main(["bench", "--quick", "--out", str(out), "--cases", "6"]) == 2
