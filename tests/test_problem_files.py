@@ -91,3 +91,15 @@ stiffness = [1e4, 1e4, 1e4]
     assert s.body.cg == (0.0, 0.0, 0.0)
     assert s.body.gravity == (0.0, 0.0, -9.81)
     assert s.mounts[0].orientation == (0.0, 0.0, 0.0)
+
+
+def test_written_files_follow_the_umask(tmp_path, v6):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        path = save_problem(v6, tmp_path / "u.toml")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644

@@ -1,0 +1,95 @@
+"""``mountopt plot``: spectrum, mode shape (still or animated), energy map or Pareto front."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from mountopt.errors import DesignError, did_you_mean
+
+__all__ = ["WHATS", "add_parser", "run"]
+
+WHATS = ("spectrum", "mode", "energy", "pareto")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "plot",
+        help="plot a spectrum, a mode (PNG; GIF/HTML animated), the energy map or a Pareto front",
+        description="Plots without Jupyter. PROBLEM is a problem file or name (a sweep CSV for "
+        "--what pareto).",
+    )
+    p.add_argument("problem", help="problem file or shipped name; a sweep CSV for --what pareto")
+    p.add_argument("--what", default="spectrum", help="spectrum (default), mode, energy or pareto")
+    p.add_argument(
+        "--mode", type=int, default=1, help="mode number 1-6 for --what mode (default 1)"
+    )
+    p.add_argument(
+        "--band",
+        nargs=2,
+        type=float,
+        metavar=("LO", "HI"),
+        help="undesirable band (Hz), for spectrum",
+    )
+    p.add_argument(
+        "--compare", metavar="OTHER", help="spectrum: a redesigned problem file to show below"
+    )
+    p.add_argument("--point", type=int, help="pareto: highlight this point")
+    p.add_argument(
+        "--out", required=True, metavar="FILE", help=".png/.pdf/.svg; .gif or .html animates a mode"
+    )
+    p.add_argument("--force", action="store_true", help="overwrite FILE")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mountopt.plotting import (
+        animate_mode,
+        plot_energy,
+        plot_mode,
+        plot_pareto,
+        plot_spectrum,
+        save_animation,
+    )
+    from mountopt.plotting.style import pyplot
+
+    if args.what not in WHATS:
+        raise DesignError(f"unknown plot {args.what!r}" + did_you_mean(args.what, WHATS))
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise FileExistsError(f"{out}: exists; pass --force to overwrite it")
+    animated = out.suffix.lower() in (".gif", ".html")
+    if animated and args.what != "mode":
+        raise DesignError(f"{out}: only --what mode can be animated (.gif/.html); use .png")
+    if args.what == "pareto":
+        from mountopt.studies.sweep import load_sweep
+
+        fig = plot_pareto(load_sweep(args.problem), chosen=args.point).figure
+    else:
+        from mountopt.io.problem_file import load_problem
+
+        system = load_problem(args.problem)
+        if args.what == "spectrum":
+            if args.band is None:
+                raise DesignError("--what spectrum needs --band LO HI")
+            from mountopt.optimize.solve import check_band
+
+            after = load_problem(args.compare) if args.compare else None
+            fig = plot_spectrum(
+                system,
+                check_band(args.band),
+                after,
+                labels=(system.name, after.name if after else ""),
+            )
+        elif args.what == "energy":
+            fig = plot_energy(system).figure
+        elif animated:
+            save_animation(animate_mode(system, args.mode), out, overwrite=True)
+            print(f"wrote {out}")
+            return 0
+        else:
+            fig = plot_mode(system, args.mode).figure
+    fig.savefig(out, dpi=120)
+    pyplot().close(fig)
+    print(f"wrote {out}")
+    return 0

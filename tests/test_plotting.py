@@ -1,0 +1,146 @@
+"""Plots render to files and draw what they say (bars, band, markers, artists)."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+import pytest
+from matplotlib.collections import PathCollection
+from matplotlib.patches import Rectangle
+
+import mountopt
+from mountopt.optimize import optimize
+from mountopt.plotting import (
+    animate_mode,
+    body_box,
+    plot_energy,
+    plot_mode,
+    plot_pareto,
+    plot_spectrum,
+    save_animation,
+)
+
+BAND = (9.0, 13.5)
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def redesign(v6):
+    return optimize(v6, BAND, variant="clear-band", vary=["orientation"])
+
+
+def test_spectrum_before_after(redesign, tmp_path):
+    fig = plot_spectrum(redesign, BAND)
+    top, bottom = fig.axes
+    for ax, f in ((top, redesign.initial_frequencies_hz), (bottom, redesign.frequencies_hz)):
+        bars = ax.containers[0]
+        assert len(bars) == 6
+        np.testing.assert_allclose(sorted(b.get_x() + b.get_width() / 2 for b in bars), f)
+        (span,) = [p for p in ax.patches if p not in bars.patches]  # the band, axvspan
+        if isinstance(span, Rectangle):
+            x0, x1 = span.get_x(), span.get_x() + span.get_width()
+        else:  # older matplotlib: a Polygon
+            x0, x1 = span.get_xy()[:, 0].min(), span.get_xy()[:, 0].max()
+        assert (x0, x1) == pytest.approx(BAND)
+    in_band = next(c for c in top.collections if isinstance(c, PathCollection))
+    assert len(in_band.get_offsets()) == 2  # 9.87 and 12.27 Hz
+    assert "2 in the band" in top.get_title(loc="left") and "0 in the band" in bottom.get_title(
+        loc="left"
+    )
+    assert "F = 0" in bottom.get_title(loc="left")
+    path = tmp_path / "spectrum.png"
+    fig.savefig(path)
+    assert path.read_bytes()[:8] == PNG
+
+
+def test_energy_heat_map(v6, tmp_path):
+    ax = plot_energy(v6)
+    data = ax.images[0].get_array()
+    np.testing.assert_allclose(data, mountopt.analyze(v6).energy_distribution.to_numpy())
+    assert len(ax.texts) == 36
+    assert [t.get_text() for t in ax.get_yticklabels()][2] == "bounce (z)"
+    ax.figure.savefig(tmp_path / "energy.png")
+
+
+def test_mode_view(v6, tmp_path):
+    ax = plot_mode(v6, 5)
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
+
+    boxes = [c for c in ax.collections if isinstance(c, Poly3DCollection)]
+    assert len(boxes) == 2  # at rest and displaced
+    arrows = [c for c in ax.collections if isinstance(c, Line3DCollection)]
+    assert len(arrows) == 12  # three axes at each of four mounts
+    mounts = [c for c in ax.collections if isinstance(c, PathCollection)]
+    assert len(mounts[0].get_offsets()) == 4
+    assert "mode 5" in ax.get_title() and "12.27 Hz" in ax.get_title()
+    ax.figure.savefig(tmp_path / "mode.png")
+
+
+def test_body_box_from_inertia_is_a_uniform_box():
+    """A uniform 1 x 0.7 x 0.5 m box of 120 kg has this inertia; the box comes back."""
+    m, a, b, c = 120.0, 1.0, 0.7, 0.5
+    J = np.diag([m * (b**2 + c**2) / 12, m * (a**2 + c**2) / 12, m * (a**2 + b**2) / 12])
+    body = mountopt.Body(m, J)
+    mounts = tuple(
+        mountopt.Mount(str(i), (x, y, 0.0), (1e5, 1e5, 1e5))
+        for i, (x, y) in enumerate([(0.4, 0.3), (-0.4, 0.3), (0.0, -0.3)])
+    )
+    system = mountopt.MountSystem(body, mounts)
+    np.testing.assert_allclose(body_box(system) * 2, [a, b, c], rtol=1e-12)
+
+
+def test_animation_gif_and_html(v6, tmp_path):
+    anim = animate_mode(v6, 4, frames=6)
+    gif = save_animation(anim, tmp_path / "m.gif")
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    html = save_animation(anim, tmp_path / "m.html")
+    assert "<script" in html.read_text()
+    with pytest.raises(FileExistsError):
+        save_animation(anim, gif)
+    with pytest.raises(mountopt.DesignError, match=r"gif or \.html"):
+        save_animation(anim, tmp_path / "m.mp4")
+
+
+def test_pareto_plot(v6, tmp_path):
+    from mountopt.studies import sweep
+
+    s = sweep(v6, BAND, "epsilon", points=6, out=tmp_path / "e.csv")
+    ax = plot_pareto(tmp_path / "e.csv", chosen=4)
+    front = s.table[s.table["pareto"].astype(str) == "True"].sort_values("S")
+    line = ax.get_lines()[0]
+    np.testing.assert_allclose(line.get_xdata(), front["S"])
+    np.testing.assert_allclose(line.get_ydata(), front["F"])
+    stars = [
+        c for c in ax.collections if isinstance(c, PathCollection) and "chosen" in c.get_label()
+    ]
+    assert len(stars) == 1
+    assert ax.get_xlabel().startswith("size of change")
+    ax.figure.savefig(tmp_path / "pareto.png")
+
+
+def test_cli_plot(cli, tmp_path, v6):
+    out = tmp_path / "s.png"
+    r = cli("plot", "v6_diesel", "--what", "spectrum", "--band", "9", "13.5", "--out", out)
+    assert r.code == 0, r.err
+    assert out.read_bytes()[:8] == PNG
+    assert (
+        cli("plot", "v6_diesel", "--what", "spectrum", "--band", "9", "13.5", "--out", out).code
+        == 2
+    )
+    for what, name in (("energy", "e.png"), ("mode", "m.png")):
+        assert (
+            cli("plot", "v6_diesel", "--what", what, "--mode", "3", "--out", tmp_path / name).code
+            == 0
+        )
+    assert (
+        cli("plot", "v6_diesel", "--what", "mode", "--mode", "2", "--out", tmp_path / "m.gif").code
+        == 0
+    )
+    bad = cli("plot", "v6_diesel", "--what", "spectrom", "--out", tmp_path / "x.png")
+    assert bad.code == 2 and "did you mean 'spectrum'" in bad.err
+    assert "needs --band" in cli("plot", "v6_diesel", "--out", tmp_path / "y.png").err
+    assert (
+        cli("plot", "v6_diesel", "--what", "mode", "--mode", "7", "--out", tmp_path / "z.png").code
+        == 2
+    )
