@@ -14,6 +14,7 @@ __all__ = [
     "DesignError",
     "InaccurateSolutionWarning",
     "InvalidSystemError",
+    "MissingDependencyError",
     "MountoptError",
     "MountoptWarning",
     "ProblemFileError",
@@ -61,6 +62,10 @@ class ProblemFileError(MountoptError, ValueError):
 
 class DesignError(MountoptError, ValueError):
     """Invalid optimisation or study settings (band, groups, mounts, scales, bounds, weights)."""
+
+
+class MissingDependencyError(MountoptError, ImportError):
+    """An optional extra is not installed (the message says which ``pip install`` gives it)."""
 
 
 class SolverError(MountoptError, RuntimeError):

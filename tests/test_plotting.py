@@ -144,3 +144,16 @@ def test_cli_plot(cli, tmp_path, v6):
         cli("plot", "v6_diesel", "--what", "mode", "--mode", "7", "--out", tmp_path / "z.png").code
         == 2
     )
+
+
+def test_without_matplotlib_one_line_error(cli, tmp_path, monkeypatch):
+    import sys
+
+    for name in [m for m in sys.modules if m == "matplotlib" or m.startswith("matplotlib.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
+    r = cli("plot", "v6_diesel", "--what", "energy", "--out", tmp_path / "e.png")
+    assert r.code == 2
+    assert r.err.strip() == 'mountopt: error: plots need matplotlib: pip install "mountopt[plot]"'
+    with pytest.raises(ImportError, match="mountopt\\[plot\\]"):
+        plot_energy(mountopt.load_problem("v6_diesel"))

@@ -26,10 +26,13 @@ def truthy(col):
     return col.astype(str).str.lower().eq("true")
 
 
-def same_rows(a: pd.DataFrame, b: pd.DataFrame) -> None:
+def same_rows(a: pd.DataFrame, b: pd.DataFrame, rtol: float = 0.0) -> None:
     a = a.drop(columns=TIMING).sort_values("point").reset_index(drop=True)
     b = b.drop(columns=TIMING).sort_values("point").reset_index(drop=True)
-    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    if rtol:
+        pd.testing.assert_frame_equal(a, b, check_exact=False, rtol=rtol, atol=1e-12)
+    else:
+        pd.testing.assert_frame_equal(a, b, check_exact=True)
 
 
 @pytest.fixture(scope="module")
@@ -301,3 +304,13 @@ def test_partial_last_line_is_dropped_on_resume(v6, tmp_path):
     out.write_text("".join(lines[:3]) + lines[3][:20])  # header, 2 rows, a torn third row
     resumed = sweep(v6, BAND, "clearance", points=4, out=out, resume=True)
     same_rows(resumed.table, full.table)
+
+
+def test_resumed_continuation_carries_on(v6, tmp_path):
+    out = tmp_path / "c.csv"
+    full = sweep(v6, BAND, "weights", points=8, continuation=True, out=out)
+    lines = out.read_text().splitlines(keepends=True)
+    out.write_text("".join(lines[:5]))  # header and points 0-3
+    resumed = sweep(v6, BAND, "weights", points=8, continuation=True, out=out, resume=True)
+    # the carried-on start is rebuilt from the CSV's values, equal to the last bits only
+    same_rows(resumed.table, full.table, rtol=1e-10)

@@ -248,25 +248,35 @@ def case_optimizer(
 
 
 def case_sweep(points: int) -> list[dict[str, Any]]:
+    """Wall time serial and on all cores; and independent cold starts against continuation."""
     from mountopt.io.problem_file import load_problem
     from mountopt.studies.sweep import sweep
 
     system = load_problem("v6_diesel")
     rows = []
     cores = os.cpu_count() or 1
-    for jobs in sorted({1, cores}):
+    runs = [(f"jobs={j}", {"jobs": j}) for j in sorted({1, cores})]
+    runs.append(("jobs=1, continuation", {"jobs": 1, "continuation": True}))
+    tables = {}
+    for label, kw in runs:
         t0 = time.perf_counter()
-        r = sweep(system, BAND, "weights", points=points, jobs=jobs, progress=False)
+        r = sweep(system, BAND, "weights", points=points, progress=False, **kw)
         wall = time.perf_counter() - t0
-        ok = r.table["success"].astype(str).str.lower().eq("true").mean()
+        tables[label] = r.table
+        ok = r.table["success"].astype(str).str.lower().eq("true")
         rows.append(
             {
                 "case": f"5. {points}-point weighted-sum sweep",
-                "method": f"jobs={jobs}",
+                "method": label,
                 "wall_time_s": wall,
-                "success_rate": float(ok),
+                "success_rate": float(ok.mean()),
+                "mean_P": float(r.table["P"].mean()),
+                "median_iterations": float(r.table["iterations"].median()),
             }
         )
+    cold, warm = tables["jobs=1"], tables["jobs=1, continuation"]
+    worse = int((warm["P"].to_numpy() > cold["P"].to_numpy() * (1 + 1e-6) + 1e-12).sum())
+    rows[-1]["points_worse_than_cold"] = worse
     return rows
 
 
@@ -430,12 +440,19 @@ def markdown(results: dict[str, pd.DataFrame]) -> str:
             ]
     sw = results.get("sweep")
     if sw is not None and not sw.empty:
-        rows = [{**r, "success_pct": 100 * r["success_rate"]} for r in sw.to_dict(orient="records")]
+        rows = []
+        for r in sw.to_dict(orient="records"):
+            worse = r.get("points_worse_than_cold")
+            worse = "-" if worse is None or pd.isna(worse) else int(worse)
+            rows.append({**r, "success_pct": 100 * r["success_rate"], "worse": worse})
         cols = (
             ("case", "case", "{}"),
-            ("jobs", "method", "{}"),
+            ("run", "method", "{}"),
             ("wall time (s)", "wall_time_s", "{:.2f}"),
             ("success", "success_pct", "{:.0f} %"),
+            ("median iterations", "median_iterations", "{:.0f}"),
+            ("mean P", "mean_P", "{:.5g}"),
+            ("points worse than cold starts", "worse", "{}"),
         )
         lines += ["", *_md_table(rows, cols)]
     tp = results.get("throughput")

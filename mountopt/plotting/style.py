@@ -21,8 +21,10 @@ def pyplot() -> Any:
         if not _has_display():
             matplotlib.use("Agg", force=False)
         import matplotlib.pyplot as plt
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError('plots need matplotlib: pip install "mountopt[plot]"') from exc
+    except ImportError as exc:
+        from mountopt.errors import MissingDependencyError
+
+        raise MissingDependencyError('plots need matplotlib: pip install "mountopt[plot]"') from exc
     return plt
 
 

@@ -313,8 +313,18 @@ def sweep(
     rows: list[dict[str, Any]] = []
     bar = Progress(len(todo), enabled=progress)
     writer = RowWriter(out_path, columns, append=bool(done)) if out_path is not None else None
+    previous = None
+    if spec.continuation and todo and todo[0] > 0 and (todo[0] - 1) in done:
+        # a resumed continuation carries on from the last completed point, as if never cut
+        from mountopt.optimize.design import DesignSpace
+
+        last = read_rows(out_path).set_index("point").loc[todo[0] - 1]
+        last = last.copy()
+        last["point"] = todo[0] - 1
+        space_ = DesignSpace(system, vary=spec.vary, mounts=spec.mounts, scales=spec.scales or None)
+        previous = space_.changes_of(row_system(last, spec))
     try:
-        for row in _run(spec, todo, jobs, executor):
+        for row in _run(spec, todo, jobs, executor, previous):
             rows.append(row)
             if writer is not None:
                 writer.write(row)
@@ -350,12 +360,17 @@ def _start_method() -> str:
     return "forkserver" if "forkserver" in methods else "spawn"
 
 
-def _run(spec: SweepSpec, todo: list[int], jobs: int | None, executor: cf.Executor | None):
-    """Yield rows as points finish."""
+def _run(
+    spec: SweepSpec,
+    todo: list[int],
+    jobs: int | None,
+    executor: cf.Executor | None,
+    previous: np.ndarray | None = None,
+):
+    """Yield rows as points finish (``previous``: continuation's start for the first point)."""
     if not todo:
         return
     if executor is None and (jobs == 1 or len(todo) == 1):
-        previous = None
         for i in todo:
             row, E = solve_point(spec, i, previous if spec.continuation else None)
             previous = E if E is not None else previous
