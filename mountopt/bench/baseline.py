@@ -11,8 +11,9 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -87,17 +88,11 @@ class ScipyRedesign:
             for lo, hi in zip(self.space.lower, self.space.upper, strict=True)
         ]
 
-    def clear_band(self, E0: np.ndarray, maxiter: int = 500) -> BaselineResult:
+    def _timed(self, run: Callable[[], Any]) -> BaselineResult:
+        """Run one scipy.optimize.minimize call, timed, counting its eigensolutions."""
         self.eigh_calls = 0
         t0 = time.perf_counter()
-        res = scipy.optimize.minimize(
-            lambda E: float(E @ E),
-            E0,
-            method="SLSQP",
-            bounds=self._bounds(),
-            constraints=[{"type": "ineq", "fun": self._clearance}],
-            options={"maxiter": maxiter},
-        )
+        res = run()
         dt = time.perf_counter() - t0
         return BaselineResult(
             res.x,
@@ -107,26 +102,27 @@ class ScipyRedesign:
             int(res.nfev),
             self.eigh_calls,
             dt,
+        )
+
+    def clear_band(self, E0: np.ndarray, maxiter: int = 500) -> BaselineResult:
+        """SLSQP: minimise sum E^2 with every eigenvalue (of every corner) outside the band."""
+        return self._timed(
+            lambda: scipy.optimize.minimize(
+                lambda E: float(E @ E),
+                E0,
+                method="SLSQP",
+                bounds=self._bounds(),
+                constraints=[{"type": "ineq", "fun": self._clearance}],
+                options={"maxiter": maxiter},
+            )
         )
 
     def penalty(self, E0: np.ndarray, weights: Sequence[float] = (1.0, 0.01)) -> BaselineResult:
+        """BFGS on the paper's P = a F + b S."""
         a, b = weights
-        self.eigh_calls = 0
 
         def P(E: np.ndarray) -> float:
-            return a * float(band_penalty(self.frequencies(E), self.lo, self.hi)) + b * float(
-                size_penalty(E)
-            )
+            F = float(band_penalty(self.frequencies(E), self.lo, self.hi))
+            return a * F + b * float(size_penalty(E))
 
-        t0 = time.perf_counter()
-        res = scipy.optimize.minimize(P, E0, method="BFGS")
-        dt = time.perf_counter() - t0
-        return BaselineResult(
-            res.x,
-            bool(res.success),
-            str(res.message),
-            int(res.nit),
-            int(res.nfev),
-            self.eigh_calls,
-            dt,
-        )
+        return self._timed(lambda: scipy.optimize.minimize(P, E0, method="BFGS"))

@@ -207,27 +207,12 @@ def case_optimizer(
     system = load_problem("v6_diesel")
     starts = _starts(system, vary, n_starts, seed)
     if robust:
+        forms = (("corners", "16 corner eigenproblems"), ("interval", "exact interval form"))
         out = [
             _run_mountopt(
-                name,
-                system,
-                kind,
-                vary,
-                starts,
-                robust,
-                "corners",
-                label="mountopt (IPOPT, 16 corner eigenproblems)",
-            ),
-            _run_mountopt(
-                name,
-                system,
-                kind,
-                vary,
-                starts,
-                robust,
-                "interval",
-                label="mountopt (IPOPT, exact interval form)",
-            ),
+                name, system, kind, vary, starts, robust, method, label=f"mountopt (IPOPT, {what})"
+            )
+            for method, what in forms
         ]
     else:
         out = [_run_mountopt(name, system, kind, vary, starts)]
