@@ -13,7 +13,7 @@ import scipy.linalg
 
 from mountopt.analysis.restraint import check_restrained
 from mountopt.analysis.static import StaticDeflection, static_deflection
-from mountopt.model.assembly import mount_transform, rotation_matrix
+from mountopt.model.assembly import mount_deflections
 from mountopt.model.system import DOF_LABELS, DOF_NAMES, MOUNT_AXES, MountSystem
 
 __all__ = [
@@ -142,14 +142,11 @@ class ModalAnalysis:
     @cached_property
     def local_mount_forces(self) -> np.ndarray:
         """Mount forces (N) in local axes for the normalised mode shapes, ``(n_mounts, 3, 6)``."""
-        shapes = self.mode_shapes.to_numpy()
-        out = []
-        cg = np.asarray(self.system.body.cg)
-        for m in self.system.mounts:
-            rot = rotation_matrix(np.asarray(m.orientation))
-            t = mount_transform(np.asarray(m.position) - cg)
-            out.append(np.asarray(m.stiffness)[:, None] * (rot.T @ t @ shapes))
-        return np.array(out)
+        s = self.system
+        d = mount_deflections(s.positions, s.orientations, self.mode_shapes.to_numpy(), s.body.cg)
+        return np.array(
+            [np.asarray(m.stiffness)[:, None] * dm for m, dm in zip(s.mounts, d, strict=True)]
+        )
 
     @cached_property
     def mount_forces(self) -> pd.DataFrame:

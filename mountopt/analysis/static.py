@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mountopt.model.assembly import mount_transform, rotation_matrix
+from mountopt.model.assembly import mount_deflections
 from mountopt.model.system import DOF_LABELS, MOUNT_AXES, MountSystem
 
 __all__ = ["StaticDeflection", "static_deflection"]
@@ -40,10 +40,9 @@ class StaticDeflection:
     def mounts(self) -> pd.DataFrame:
         """Per mount: deflection (m) and force (N) along each local axis."""
         rows = {}
-        cg = np.asarray(self.system.body.cg)
-        for m in self.system.mounts:
-            rot = rotation_matrix(np.asarray(m.orientation))
-            d = rot.T @ mount_transform(np.asarray(m.position) - cg) @ self.displacement
+        s = self.system
+        defl = mount_deflections(s.positions, s.orientations, self.displacement, s.body.cg)
+        for m, d in zip(s.mounts, defl, strict=True):
             f = np.asarray(m.stiffness) * d
             rows[m.name] = {
                 **{f"deflection_{a}_m": d[i] for i, a in enumerate(MOUNT_AXES)},

@@ -15,7 +15,7 @@ import numpy as np
 
 from mountopt.criteria.base import Criterion, row
 from mountopt.errors import DesignError, did_you_mean
-from mountopt.model.assembly import mount_transform, rotation_matrix
+from mountopt.model.assembly import mount_deflections
 from mountopt.model.backend import CasadiOps
 from mountopt.model.system import DOF_LABELS, MOUNT_AXES, MountSystem
 
@@ -45,15 +45,8 @@ def _lifted_static(ctx: Any, load: np.ndarray, name: str) -> Any:
 
 def _mount_deflections(ctx: Any, x: Any) -> list[Any]:
     """Each mount's deflection along its own axes, ``R^T T x``, as expressions."""
-    ops = CasadiOps()
     positions, _, angles = ctx.space.design_arrays(ctx.E)
-    cg = ops.column(np.asarray(ctx.space.system.body.cg))
-    out = []
-    for pos, ang in zip(positions, angles, strict=True):
-        r = ops.column(pos) - cg
-        rot = rotation_matrix(ops.column(ang), ops)
-        out.append(rot.T @ mount_transform(r, ops) @ x)
-    return out
+    return mount_deflections(positions, angles, x, ctx.space.system.body.cg, CasadiOps())
 
 
 class StaticDeflectionLimits(Criterion):

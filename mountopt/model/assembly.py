@@ -26,6 +26,7 @@ __all__ = [
     "DEG",
     "angles_from_rotation",
     "mass_matrix",
+    "mount_deflections",
     "mount_stiffness_matrices",
     "mount_stiffness_matrix",
     "mount_transform",
@@ -112,6 +113,26 @@ def mount_stiffness_matrix(r: Any, rates: Any, angles_deg: Any, ops: Ops | None 
     kg = rot @ ops.diag(ops.column(rates)) @ ops.transpose(rot)
     s = skew(r, ops)
     return ops.block([[kg, -(kg @ s)], [s @ kg, -(s @ kg @ s)]])
+
+
+def mount_deflections(
+    positions: Sequence[Any],
+    angles_deg: Sequence[Any],
+    x: Any,
+    cg: Any = (0.0, 0.0, 0.0),
+    ops: Ops | None = None,
+) -> list[Any]:
+    """Each mount's deflection along its own axes, ``R^T T x``, for body motion ``x``.
+
+    ``x`` is a 6-vector or a 6 x k matrix (one motion per column, e.g. mode shapes).
+    """
+    ops = ops or ops_for(*positions, *angles_deg, x, cg)
+    cg_col = ops.column(cg)
+    out = []
+    for p, a in zip(positions, angles_deg, strict=True):
+        rot = rotation_matrix(ops.column(a) if isinstance(ops, CasadiOps) else np.asarray(a), ops)
+        out.append(ops.transpose(rot) @ mount_transform(ops.column(p) - cg_col, ops) @ x)
+    return out
 
 
 def mount_stiffness_matrices(

@@ -316,13 +316,9 @@ def sweep(
     previous = None
     if spec.continuation and todo and todo[0] > 0 and (todo[0] - 1) in done:
         # a resumed continuation carries on from the last completed point, as if never cut
-        from mountopt.optimize.design import DesignSpace
-
-        last = read_rows(out_path).set_index("point").loc[todo[0] - 1]
-        last = last.copy()
-        last["point"] = todo[0] - 1
-        space_ = DesignSpace(system, vary=spec.vary, mounts=spec.mounts, scales=spec.scales or None)
-        previous = space_.changes_of(row_system(last, spec))
+        table = read_rows(out_path)
+        last = table[table["point"] == todo[0] - 1].iloc[0]
+        previous = space.changes_of(row_system(last, spec))
     try:
         for row in _run(spec, todo, jobs, executor, previous):
             rows.append(row)
