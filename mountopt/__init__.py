@@ -17,9 +17,6 @@ Examples
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
 from mountopt.errors import (
     DesignError,
     InaccurateSolutionWarning,
@@ -32,6 +29,7 @@ from mountopt.errors import (
 )
 from mountopt.io.problem_file import dumps_problem, load_problem, loads_problem, save_problem
 from mountopt.io.registry import shipped_problems
+from mountopt.lazy import lazy_attributes
 from mountopt.model.system import DOF_LABELS, MOUNT_AXES, Body, LoadCase, Mount, MountSystem
 
 __version__ = "0.1.0"
@@ -42,7 +40,10 @@ _LAZY = {
     "analyze": "mountopt.analysis.modal",
     "natural_frequencies": "mountopt.analysis.modal",
     "static_deflection": "mountopt.analysis.static",
-    "check_restrained": "mountopt.analysis.restraint",
+    "check_restrained": "mountopt.model.restraint",
+    "RedesignProblem": "mountopt.optimize.problem",
+    "Redesign": "mountopt.optimize.solver",
+    "sweep": "mountopt.studies.sweep",
 }
 
 __all__ = [
@@ -70,13 +71,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'mountopt' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())

@@ -11,12 +11,15 @@ import difflib
 from collections.abc import Iterable
 
 __all__ = [
+    "ArgumentTypeError",
     "DesignError",
+    "IllConditionedSystemError",
     "InaccurateSolutionWarning",
     "InvalidSystemError",
     "MissingDependencyError",
     "MountoptError",
     "MountoptWarning",
+    "PlausibilityWarning",
     "ProblemFileError",
     "SolverError",
     "UnrestrainedSystemError",
@@ -45,6 +48,10 @@ class UnrestrainedSystemError(InvalidSystemError):
     """The mounts do not hold the body in all six degrees of freedom (K is singular)."""
 
 
+class IllConditionedSystemError(InvalidSystemError):
+    """The modes cannot be computed accurately (eigenvalues spread over too many decades)."""
+
+
 class ProblemFileError(MountoptError, ValueError):
     """A problem file that cannot be read: missing, not TOML, or invalid content.
 
@@ -62,6 +69,10 @@ class ProblemFileError(MountoptError, ValueError):
 
 class DesignError(MountoptError, ValueError):
     """Invalid optimisation or study settings (band, groups, mounts, scales, bounds, weights)."""
+
+
+class ArgumentTypeError(MountoptError, TypeError):
+    """An API argument of the wrong type (the message says what was expected)."""
 
 
 class MissingDependencyError(MountoptError, ImportError):
@@ -82,6 +93,10 @@ class MountoptWarning(UserWarning):
 
 class InaccurateSolutionWarning(MountoptWarning):
     """The solver stopped at an acceptable but not optimal point."""
+
+
+class PlausibilityWarning(MountoptWarning):
+    """An input or result that is valid but unlikely for mounted machinery (units?)."""
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str:

@@ -104,7 +104,7 @@ def test_changes_csv(cli, tmp_path):
     assert r.code == 0
     assert (
         csv.read_text().splitlines()[0]
-        == "mount,group,parameter,unit,initial,final,change,change_pct,E"
+        == "mount,group,parameter,unit,initial,final,change,change_pct,E,at_bound"
     )
 
 

@@ -40,13 +40,18 @@ def test_symmetric_modes_are_pure(table):
     np.testing.assert_allclose(np.sort(energy.max(axis=0)), 100.0, atol=1e-8)
 
 
-positive = st.floats(0.5, 50.0)
+@st.composite
+def rigid_inertia(draw):
+    """Principal moments of a real body: J_xx = P_yy + P_zz etc. from second moments P >= 0
+    (so J1 + J2 >= J3 holds, as for any rigid body)."""
+    p = [draw(st.floats(0.25, 25.0)) for _ in range(3)]
+    return (p[1] + p[2], p[0] + p[2], p[0] + p[1])
 
 
 @settings(max_examples=60, deadline=None)
 @given(
     m=st.floats(1.0, 1000.0),
-    j=st.tuples(positive, positive, positive),
+    j=rigid_inertia(),
     a=st.floats(0.05, 1.0),
     b=st.floats(0.05, 1.0),
     k=st.tuples(st.floats(1e4, 1e6), st.floats(1e4, 1e6), st.floats(1e4, 1e6)),

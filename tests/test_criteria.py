@@ -16,7 +16,6 @@ from mountopt.criteria import (
     RollAxisAlignment,
     StaticDeflectionLimits,
 )
-from mountopt.criteria.modes import final_assignment
 from mountopt.criteria.robust import corner_frequencies
 from mountopt.errors import DesignError
 from mountopt.optimize import optimize
@@ -49,8 +48,9 @@ def test_window_on_decoupled_bounce_known_answer(table):
     assert r.success
     factor = (target / f0) ** 2
     np.testing.assert_allclose(r.final.rates / table.rates, factor, rtol=1e-6)
-    f, _, dof = final_assignment(r.final)
-    assert f[list(dof).index(2)] == pytest.approx(target, rel=1e-6)
+    a = mountopt.analyze(r.final)
+    bounce = list(a.assigned_dof).index("z")
+    assert a.frequencies_hz.iloc[bounce] == pytest.approx(target, rel=1e-6)
 
 
 def test_static_limit_known_answer(table):

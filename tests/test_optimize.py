@@ -95,7 +95,7 @@ def test_multistart_40_converge_and_never_lie(v6):
     assert table["success"].sum() >= 38
     for _, row in table[table["success"]].iterrows():
         assert row["frequency_check_error_hz"] <= 1e-5 * row["f6_hz"]
-    assert r.best_start == int(table.loc[table["success"], "objective"].idxmin())
+    assert r.stats.best_start == int(table.loc[table["success"], "objective"].idxmin())
     # the chosen design is re-checked, again, from scratch
     np.testing.assert_allclose(mountopt.natural_frequencies(r.final), r.frequencies_hz)
 
@@ -174,8 +174,8 @@ def test_only_chosen_mounts_and_groups_change(v6):
 
 
 def test_deadband(v6):
-    redesign = Redesign(v6, "penalty", deadband=True)
-    r = redesign.solve(BAND, weights=(1.0, 1.0), deadband=0.5)
+    redesign = Redesign(v6, "penalty", deadband=0.5)
+    r = redesign.solve(BAND, weights=(1.0, 1.0))
     assert r.success
     excess = np.maximum(np.abs(r.E) - 0.5, 0.0)
     assert math.isclose(r.S, float(np.sum(excess**2)), rel_tol=1e-12, abs_tol=1e-15)
@@ -249,6 +249,7 @@ def test_result_object(v6, tmp_path):
         "change",
         "change_pct",
         "E",
+        "at_bound",
     ]
     assert len(ch) == 12
     np.testing.assert_allclose(ch["final"] - ch["initial"], ch["change"])

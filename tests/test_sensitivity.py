@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import mountopt
-from mountopt.optimize.design import DesignSpace
-from mountopt.optimize.sensitivity import frequency_sensitivities
+from mountopt.analysis import frequency_sensitivities
+from mountopt.model import DesignSpace
 
 # Central-difference steps per group (m, rate factor, deg): the truncation error is
 # O(h^2 f''') ~ 1e-9 relative and the round-off O(eps / h) ~ 1e-10, so 1e-6 is generous.

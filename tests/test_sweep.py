@@ -168,7 +168,7 @@ def test_existing_output_is_not_overwritten(v6, tmp_path):
 
 
 def test_failed_point_is_a_row(v6, monkeypatch):
-    from mountopt.optimize.solve import Redesign
+    from mountopt.optimize import Redesign
 
     real = Redesign.solve
 
@@ -246,6 +246,8 @@ def test_interrupt_and_resume(tmp_path, sig, jobs):
         "weights",
         "--points",
         "300",
+        "--starts",
+        "1",  # the mechanics of interrupting, not the quality of each point
         "--jobs",
         jobs,
         "--quiet",

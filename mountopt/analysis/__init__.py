@@ -1,1 +1,25 @@
-"""Numerical analysis of a design with numpy/scipy: modes, energy, forces, static deflection."""
+"""Numerical analysis of a design with numpy/scipy: modes, energy, forces, static deflection,
+roll axes, tolerances (Monte Carlo) and sensitivities. Imported on first use."""
+
+from mountopt.lazy import lazy_attributes
+
+_NAMES = {
+    "ModalAnalysis": "mountopt.analysis.modal",
+    "analyze": "mountopt.analysis.modal",
+    "natural_frequencies": "mountopt.analysis.modal",
+    "StaticDeflection": "mountopt.analysis.static",
+    "static_deflection": "mountopt.analysis.static",
+    "frequencies_batch": "mountopt.analysis.batch",
+    "MonteCarloResult": "mountopt.analysis.montecarlo",
+    "Tolerances": "mountopt.analysis.montecarlo",
+    "monte_carlo": "mountopt.analysis.montecarlo",
+    "tolerance_sensitivity": "mountopt.analysis.montecarlo",
+    "frequency_sensitivities": "mountopt.analysis.sensitivity",
+    "RollAxes": "mountopt.analysis.roll_axis",
+    "roll_axes": "mountopt.analysis.roll_axis",
+    "torque_roll_axis": "mountopt.analysis.roll_axis",
+    "check_restrained": "mountopt.model.restraint",
+    "check_conditioning": "mountopt.model.restraint",
+}
+__all__ = sorted(_NAMES)
+__getattr__, __dir__ = lazy_attributes(__name__, _NAMES, globals())

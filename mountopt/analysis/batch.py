@@ -7,11 +7,10 @@ The same M/K assembly as everything else, on numpy arrays with a leading batch d
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from mountopt.model.assembly import stiffness_matrix
+from mountopt.model.eigen import hz, whiten, whitening
 from mountopt.model.system import MountSystem
 
 __all__ = ["frequencies_batch"]
@@ -52,7 +51,7 @@ def frequencies_batch(
     if not given:
         raise ValueError("give at least one of positions, rates, orientations")
     n = int(np.shape(given[0])[0])
-    linv = np.linalg.inv(np.linalg.cholesky(system.mass_matrix()))
+    linv = whitening(system.mass_matrix())
     out = np.empty((n, 6))
     for start in range(0, n, chunk):
         stop = min(start + chunk, n)
@@ -75,7 +74,5 @@ def frequencies_batch(
             system.body.cg,
         )
         K = np.broadcast_to(K, (stop - start, 6, 6))
-        A = linv @ K @ linv.T
-        lam = np.linalg.eigvalsh(0.5 * (A + np.swapaxes(A, -1, -2)))
-        out[start:stop] = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * math.pi)
+        out[start:stop] = hz(np.linalg.eigvalsh(whiten(K, linv)))
     return out

@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 import pandas as pd
-import scipy.linalg
 
-from mountopt.analysis.restraint import check_restrained
 from mountopt.analysis.static import StaticDeflection, static_deflection
+from mountopt.model import eigen
 from mountopt.model.assembly import mount_deflections
+from mountopt.model.restraint import check_conditioning, check_restrained
 from mountopt.model.system import DOF_LABELS, DOF_NAMES, MOUNT_AXES, MountSystem
 
 __all__ = [
@@ -35,11 +34,9 @@ def mode_labels(n: int = 6) -> list[int]:
 def solve_modes(mass: np.ndarray, stiffness: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues ``lambda`` (ascending, (rad/s)^2) and mass-normalised modes (columns).
 
-    ``u_i^T M u_j = delta_ij``; solved with :func:`scipy.linalg.eigh` on the symmetric pair.
+    ``u_i^T M u_j = delta_ij`` (:func:`mountopt.model.eigen.modes`).
     """
-    k = 0.5 * (stiffness + stiffness.T)
-    lam, u = scipy.linalg.eigh(k, mass)
-    return lam, u
+    return eigen.modes(stiffness, mass)
 
 
 def normalize_modes(u: np.ndarray) -> np.ndarray:
@@ -53,8 +50,7 @@ def energy_distribution(u: np.ndarray, mass: np.ndarray) -> np.ndarray:
 
     With products of inertia an entry can be slightly negative; each column sums to 100.
     """
-    mu = mass @ u
-    return 100.0 * u * mu / np.sum(u * mu, axis=0)
+    return 100.0 * eigen.energy_fractions(u, mass)
 
 
 def natural_frequencies(system: MountSystem) -> np.ndarray:
@@ -66,8 +62,7 @@ def natural_frequencies(system: MountSystem) -> np.ndarray:
     >>> natural_frequencies(load_problem("v6_diesel")).round(2)
     array([ 4.47,  5.97,  7.48,  9.87, 12.27, 16.45])
     """
-    lam = scipy.linalg.eigh(system.stiffness_matrix(), system.mass_matrix(), eigvals_only=True)
-    return np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * math.pi)
+    return eigen.hz(eigen.eigenvalues(system.stiffness_matrix(), system.mass_matrix()))
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -104,7 +99,7 @@ class ModalAnalysis:
     @property
     def frequencies_hz(self) -> pd.Series:
         """Natural frequencies (Hz), ascending, indexed by mode number."""
-        f = np.sqrt(np.clip(self.eigenvalues, 0.0, None)) / (2.0 * math.pi)
+        f = eigen.hz(self.eigenvalues)
         return pd.Series(f, index=pd.Index(mode_labels(), name="mode"), name="frequency_hz")
 
     @cached_property
@@ -123,6 +118,20 @@ class ModalAnalysis:
             energy_distribution(self.modes, self.system.mass_matrix()),
             index=pd.Index(DOF_LABELS, name="dof"),
             columns=pd.Index(mode_labels(), name="mode"),
+        )
+
+    @cached_property
+    def kernel(self) -> eigen.Modes:
+        """The modes as the eigen kernel sees them (shares, one-to-one assignment)."""
+        return eigen.Modes(self.eigenvalues, self.modes, self.system.mass_matrix())
+
+    @property
+    def assigned_dof(self) -> pd.Series:
+        """Each mode's DOF by the one-to-one assignment of modes to DOF (by energy)."""
+        return pd.Series(
+            [DOF_LABELS[d] for d in self.kernel.assignment],
+            index=pd.Index(mode_labels(), name="mode"),
+            name="dof",
         )
 
     @property
@@ -210,7 +219,9 @@ def analyze(system: MountSystem, *, check: bool = True) -> ModalAnalysis:
         The body and its mounts.
     check : bool
         First check that the mounts hold the body in all six DOF (raises
-        :class:`~mountopt.errors.UnrestrainedSystemError` naming the free motion).
+        :class:`~mountopt.errors.UnrestrainedSystemError` naming the free motion) and that
+        the modes can be computed accurately
+        (:class:`~mountopt.errors.IllConditionedSystemError`).
 
     Examples
     --------
@@ -221,5 +232,6 @@ def analyze(system: MountSystem, *, check: bool = True) -> ModalAnalysis:
     """
     if check:
         check_restrained(system)
+        check_conditioning(system)
     lam, u = solve_modes(system.mass_matrix(), system.stiffness_matrix())
     return ModalAnalysis(system, lam, u)

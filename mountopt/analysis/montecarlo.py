@@ -15,8 +15,9 @@ import numpy as np
 import pandas as pd
 
 from mountopt.analysis.batch import frequencies_batch
-from mountopt.errors import DesignError
+from mountopt.errors import DesignError, did_you_mean
 from mountopt.model.system import MountSystem
+from mountopt.model.validate import check_band
 
 __all__ = ["MonteCarloResult", "Tolerances", "monte_carlo", "tolerance_sensitivity"]
 
@@ -53,8 +54,6 @@ class Tolerances:
         values = dict(values or {})
         unknown = set(values) - {"stiffness", "position", "orientation", "distribution"}
         if unknown:
-            from mountopt.errors import did_you_mean
-
             k = sorted(unknown)[0]
             raise DesignError(
                 f"unknown tolerance {k!r}"
@@ -179,8 +178,6 @@ def monte_carlo(
     if not isinstance(samples, int) or samples < 1:
         raise DesignError(f"samples must be a positive integer, got {samples!r}")
     if band is not None:
-        from mountopt.optimize.solve import check_band
-
         band = check_band(band)
     rng = np.random.default_rng(seed)
     n = len(system.mounts)
@@ -213,7 +210,7 @@ def tolerance_sensitivity(
     Per-mount stiffness here is the common factor of a mount's rates. Returns, per mode, the
     ``top`` parameters with the largest first-order frequency change at the tolerance.
     """
-    from mountopt.optimize.sensitivity import frequency_sensitivities
+    from mountopt.analysis.sensitivity import frequency_sensitivities
 
     tol = tolerances or Tolerances()
     sens = frequency_sensitivities(system)

@@ -22,9 +22,10 @@ from typing import Any
 import numpy as np
 
 from mountopt.errors import DesignError
+from mountopt.model.eigen import modes
 from mountopt.model.system import MountSystem
 
-__all__ = ["RollAxes", "angle_deg", "roll_axes"]
+__all__ = ["RollAxes", "angle_deg", "crank_direction", "roll_axes", "torque_roll_axis"]
 
 
 def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
@@ -60,13 +61,14 @@ class RollAxes:
 
 
 def torque_roll_axis(system: MountSystem, crank_axis: Any = None) -> np.ndarray:
-    e = _crank(system, crank_axis)
+    e = crank_direction(system, crank_axis)
     t = np.linalg.solve(system.body.inertia_matrix, e)
     t = t / np.linalg.norm(t)
     return t if t @ e >= 0 else -t
 
 
-def _crank(system: MountSystem, crank_axis: Any) -> np.ndarray:
+def crank_direction(system: MountSystem, crank_axis: Any = None) -> np.ndarray:
+    """Unit crank (rotor) axis: ``crank_axis`` if given, else the body's; an error if neither."""
     axis = crank_axis if crank_axis is not None else system.body.crank_axis
     if axis is None:
         raise DesignError(
@@ -88,15 +90,13 @@ def roll_axes(system: MountSystem, crank_axis: Any = None) -> RollAxes:
     >>> axes.roll_mode in range(1, 7)
     True
     """
-    from mountopt.analysis.modal import solve_modes
-
-    e = _crank(system, crank_axis)
+    e = crank_direction(system, crank_axis)
     tra = torque_roll_axis(system, e)
     x = np.linalg.solve(system.stiffness_matrix(), np.concatenate([np.zeros(3), e]))
     d, theta = x[:3], x[3:]
     elastic = theta / np.linalg.norm(theta)
     point = np.cross(theta, d) / float(theta @ theta)
-    _, u = solve_modes(system.mass_matrix(), system.stiffness_matrix())
+    _, u = modes(system.stiffness_matrix(), system.mass_matrix())
     participation = np.abs(u[3:].T @ e)
     k = int(np.argmax(participation))
     axis_k = u[3:, k] / np.linalg.norm(u[3:, k])

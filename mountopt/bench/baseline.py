@@ -19,8 +19,8 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from mountopt.optimize.design import DesignSpace
-from mountopt.optimize.nlp import CLEARANCE_GUARD_HZ
+from mountopt.model.design import DesignSpace
+from mountopt.optimize.criterion import CLEARANCE_GUARD_HZ
 from mountopt.optimize.penalties import band_penalty, size_penalty
 
 __all__ = ["BaselineResult", "ScipyRedesign"]

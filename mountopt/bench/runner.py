@@ -114,7 +114,7 @@ def _run_mountopt(
     label: str = "mountopt (IPOPT, exact derivatives)",
 ) -> Method:
     from mountopt.criteria import RobustClearance
-    from mountopt.optimize.solve import Redesign
+    from mountopt.optimize.solver import Redesign
 
     constraints = [RobustClearance(robust, method)] if robust else []
     t0 = time.perf_counter()
@@ -158,7 +158,7 @@ def _run_scipy(
     robust: float | None = None,
 ) -> Method:
     from mountopt.bench.baseline import ScipyRedesign
-    from mountopt.optimize.design import DesignSpace
+    from mountopt.model.design import DesignSpace
 
     space = DesignSpace(system, vary=tuple(vary))
     base = ScipyRedesign(space, BAND, robust=robust)
@@ -187,8 +187,8 @@ def _run_scipy(
 
 
 def _starts(system: Any, vary: Sequence[str], n: int, seed: int) -> np.ndarray:
-    from mountopt.optimize.design import DesignSpace
-    from mountopt.optimize.solve import start_points
+    from mountopt.model.design import DesignSpace
+    from mountopt.optimize.solver import start_points
 
     return start_points(DesignSpace(system, vary=tuple(vary)), n, seed)
 
@@ -245,7 +245,7 @@ def case_sweep(points: int) -> list[dict[str, Any]]:
     tables = {}
     for label, kw in runs:
         t0 = time.perf_counter()
-        r = sweep(system, BAND, "weights", points=points, progress=False, **kw)
+        r = sweep(system, BAND, "weights", points=points, starts=1, progress=False, **kw)
         wall = time.perf_counter() - t0
         tables[label] = r.table
         ok = r.table["success"].astype(str).str.lower().eq("true")

@@ -170,9 +170,9 @@ def format_analysis(result, extras: dict | None = None) -> str:
 
 def _tolerances(args: argparse.Namespace):
     from mountopt.analysis.montecarlo import Tolerances
-    from mountopt.cli.optimize import _group_values
+    from mountopt.cli.options import parse_pairs
 
-    values = _group_values(args.tolerance, "--tolerance") or {"stiffness": 15.0}
+    values = parse_pairs(args.tolerance, "--tolerance") or {"stiffness": 15.0}
     if "stiffness" in values:
         values["stiffness"] /= 100.0
     return Tolerances.from_mapping({**values, "distribution": args.distribution})

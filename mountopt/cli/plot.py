@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         if args.what == "spectrum":
             if args.band is None:
                 raise DesignError("--what spectrum needs --band LO HI")
-            from mountopt.optimize.solve import check_band
+            from mountopt.model.validate import check_band
 
             after = load_problem(args.compare) if args.compare else None
             fig = plot_spectrum(

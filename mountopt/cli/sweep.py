@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from mountopt.cli.optimize import add_design_arguments, design_kwargs
+from mountopt.cli.options import add_problem_arguments, problem_options
 
 __all__ = ["add_parser", "run", "run_pick"]
 
@@ -19,14 +19,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Run a sweep of independent redesigns; rows are written to the CSV as they "
         "finish, a FILE.meta.json beside it records what reproduces it.",
     )
-    add_design_arguments(p, variant=False)
+    add_problem_arguments(p, variant=False)
     p.add_argument(
         "--kind",
         default="weights",
         help="weights (b/a log-spaced), epsilon (min F with S <= eps) or clearance "
         "(smallest change per margin); default weights",
     )
-    p.add_argument("--points", type=int, default=25, help="grid points (default 25)")
+    p.add_argument(
+        "--points", type=int, default=None, help="grid points (default 25; on --resume the sweep's)"
+    )
     p.add_argument(
         "--range",
         nargs=2,
@@ -41,14 +43,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--epsilon-on",
         default="S",
         help="epsilon sweeps: limit S (default) or the |change| of one group",
-    )
-    p.add_argument(
-        "--weights",
-        nargs=2,
-        type=float,
-        default=(1.0, 0.01),
-        metavar=("A", "B"),
-        help="weights a and b (weights sweeps keep a and vary b = ratio * a)",
     )
     p.add_argument(
         "--continuation",
@@ -74,19 +68,17 @@ def run(args: argparse.Namespace) -> int:
     from mountopt.io.problem_file import load_problem
     from mountopt.studies.sweep import sweep
 
-    kwargs = design_kwargs(args)
+    options = problem_options(args)
     system = load_problem(args.problem)
     jobs = 1 if args.continuation and args.jobs is None else args.jobs
     try:
         result = sweep(
             system,
-            args.band,
-            args.kind,
+            kind=args.kind,
             points=args.points,
             value_range=args.value_range,
-            starts=args.starts,
+            **({} if args.starts is None else {"starts": args.starts}),
             seed=args.seed,
-            weights=args.weights,
             epsilon_on=args.epsilon_on,
             continuation=args.continuation,
             out=args.out,
@@ -94,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
             force=args.force,
             jobs=jobs,
             progress=False if args.quiet else None,
-            **kwargs,
+            **options,
         )
     except KeyboardInterrupt:
         print(

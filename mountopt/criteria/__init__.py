@@ -1,20 +1,38 @@
 """Design criteria beyond the paper, as smooth NLP constraints with numpy checks.
 
-Pass any combination to :func:`mountopt.optimize.optimize` (``constraints=[...]``), with the
-paper's penalty or with clear-band. Each adds smooth constraints to the NLP (exact
-derivatives), checks itself on the final design with plain numpy/scipy, and reports a row
-per item in ``result.constraints``.
+Pass any combination to :func:`mountopt.optimize.optimize` or :func:`mountopt.studies.sweep`
+(``constraints=[...]``), with the paper's penalty or with clear-band. Each adds smooth
+constraints to the NLP (exact derivatives), checks itself on the final design with plain
+numpy/scipy, and reports a row per item in ``result.constraints``.
+
+:class:`Criterion` is the contract (see :mod:`mountopt.optimize.criterion`): subclass it to
+write your own; :func:`row` makes a report row.
 """
 
-from mountopt.criteria.modal import FrequencyWindows, MinEnergyShare, MinSeparation
+from mountopt.criteria.decoupling import MinEnergyShare
+from mountopt.criteria.frequencies import FrequencyWindows, MinSeparation
 from mountopt.criteria.robust import RobustClearance
 from mountopt.criteria.static import RollAxisAlignment, StaticDeflectionLimits
+from mountopt.optimize.criterion import (
+    BandClearance,
+    Criterion,
+    SizeLimit,
+    clearance_edges,
+    criterion_from_spec,
+    row,
+)
 
 __all__ = [
+    "BandClearance",
+    "Criterion",
     "FrequencyWindows",
     "MinEnergyShare",
     "MinSeparation",
     "RobustClearance",
     "RollAxisAlignment",
+    "SizeLimit",
     "StaticDeflectionLimits",
+    "clearance_edges",
+    "criterion_from_spec",
+    "row",
 ]

@@ -20,16 +20,18 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
-from mountopt.criteria.base import Criterion, row
-from mountopt.errors import DesignError
+from mountopt.errors import DesignError, did_you_mean
 from mountopt.model.assembly import mount_stiffness_matrices
 from mountopt.model.backend import CasadiOps
 from mountopt.model.system import MountSystem
+from mountopt.optimize.check import CheckedDesign
+from mountopt.optimize.criterion import Criterion, Row, clearance_edges, row
+from mountopt.optimize.parameters import F_HI, F_LO, MARGIN, NLPParameter, ParameterValues
 
 __all__ = ["RobustClearance", "corner_frequencies", "interval_clear"]
 
@@ -67,28 +69,30 @@ class RobustClearance(Criterion):
     requires_band = True
 
     def __init__(self, tolerance: float, method: str = "interval") -> None:
-        if not isinstance(tolerance, int | float) or not 0 < tolerance < 1:
+        if (
+            isinstance(tolerance, bool)
+            or not isinstance(tolerance, int | float)
+            or not 0 < tolerance < 1
+        ):
             raise DesignError(
                 f"stiffness tolerance must be a fraction between 0 and 1, got {tolerance!r}"
             )
         if method not in METHODS:
-            from mountopt.errors import did_you_mean
-
             raise DesignError(f"unknown robust method {method!r}" + did_you_mean(method, METHODS))
         self.tolerance = float(tolerance)
         self.method = method
+        self.limit = NLPParameter("robust_stiffness", self.tolerance)
 
-    def build(self, ctx: Any) -> Iterable[tuple[Any, float, float]]:
+    def to_params(self) -> dict[str, Any]:
+        return {"tolerance": self.tolerance, "method": self.method}
+
+    def build(self, ctx: Any) -> Iterable[Row]:
         import casadi as ca
 
-        from mountopt.optimize.nlp import CLEARANCE_GUARD_HZ
-
-        x = ctx.parameter("robust_stiffness", self.tolerance)
-        lo, hi, margin = ctx.parameter("f_lo"), ctx.parameter("f_hi"), ctx.parameter("margin")
-        mu_lo = ctx.mu_of(ca.fmax(lo - margin - CLEARANCE_GUARD_HZ, 0.0))
-        mu_hi = ctx.mu_of(hi + margin + CLEARANCE_GUARD_HZ)
+        x = ctx.parameter(self.limit)
+        mu_lo, mu_hi = clearance_edges(ctx)
         if self.method == "interval":
-            mu = ctx.blocks[0].mu
+            mu = ctx.main.mu
             for i in range(6):
                 yield ((1 + x) * mu[i] - mu_lo) * ((1 - x) * mu[i] - mu_hi), 0.0, math.inf
             return
@@ -107,20 +111,11 @@ class RobustClearance(Criterion):
             for i in range(6):
                 yield (block.mu[i] - mu_lo) * (block.mu[i] - mu_hi), 0.0, math.inf
 
-    def _values(
-        self, system: MountSystem, values: Mapping[str, float]
-    ) -> tuple[float, float, float]:
-        lo = float(values["f_lo"]) - float(values.get("margin", 0.0))
-        hi = float(values["f_hi"]) + float(values.get("margin", 0.0))
-        return float(values.get("robust_stiffness", self.tolerance)), lo, hi
-
-    def rows(
-        self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
-    ) -> list[dict[str, Any]]:
-        from mountopt.analysis.modal import natural_frequencies
-
-        x, lo, hi = self._values(system, values)
-        f = natural_frequencies(system)
+    def rows(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        x = float(values[self.limit])
+        lo = float(values[F_LO]) - float(values[MARGIN])
+        hi = float(values[F_HI]) + float(values[MARGIN])
+        f = design.frequencies_hz
         ok = interval_clear(f, x, lo, hi)
         name = f"robust clearance, +-{100 * x:g} % stiffness (Hz)"
         out = [
@@ -133,7 +128,7 @@ class RobustClearance(Criterion):
             )
             for k in range(6)
         ]
-        corners = corner_frequencies(system, x)
+        corners = corner_frequencies(design.system, x)
         hit = int(((corners > lo) & (corners < hi)).any(axis=1).sum())
         out.append(
             row(

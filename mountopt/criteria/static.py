@@ -13,11 +13,15 @@ from typing import Any
 
 import numpy as np
 
-from mountopt.criteria.base import Criterion, row
+from mountopt.analysis.roll_axis import crank_direction, roll_axes, torque_roll_axis
+from mountopt.analysis.static import static_deflection
 from mountopt.errors import DesignError, did_you_mean
 from mountopt.model.assembly import mount_deflections
 from mountopt.model.backend import CasadiOps
 from mountopt.model.system import DOF_LABELS, MOUNT_AXES, MountSystem
+from mountopt.optimize.check import CheckedDesign
+from mountopt.optimize.criterion import Criterion, Row, row
+from mountopt.optimize.parameters import NLPParameter, ParameterValues
 
 __all__ = ["RollAxisAlignment", "StaticDeflectionLimits"]
 
@@ -39,7 +43,7 @@ def _lifted_static(ctx: Any, load: np.ndarray, name: str) -> Any:
 
     y = ctx.add_variables(f"y_{name}", 6, start)
     x = scale * y
-    ctx.pending_equalities.append((space.stiffness_matrix(ctx.E) @ x - ca.DM(load)) / f_scale)
+    ctx.add_equalities((space.stiffness_matrix(ctx.E) @ x - ca.DM(load)) / f_scale)
     return x
 
 
@@ -84,6 +88,10 @@ class StaticDeflectionLimits(Criterion):
         self.limits = clean
         self.load_cases = None if load_cases is None else tuple(load_cases)
 
+    def to_params(self) -> dict[str, Any]:
+        cases = None if self.load_cases is None else list(self.load_cases)
+        return {"limits": dict(self.limits), "load_cases": cases}
+
     def _cases(self, system: MountSystem) -> dict[str, np.ndarray]:
         loads = system.static_loads()
         if self.load_cases is None:
@@ -97,7 +105,7 @@ class StaticDeflectionLimits(Criterion):
         v = self.limits[key]
         return math.radians(v) if key in ("rx", "ry", "rz") else v
 
-    def build(self, ctx: Any) -> Iterable[tuple[Any, float, float]]:
+    def build(self, ctx: Any) -> Iterable[Row]:
         for case, load in self._cases(ctx.space.system).items():
             x = _lifted_static(ctx, load, case)
             for key in self.limits:
@@ -110,11 +118,8 @@ class StaticDeflectionLimits(Criterion):
                     for key in mount_keys:
                         yield d[MOUNT_AXES.index(key)] / self._limit_value(key), -1.0, 1.0
 
-    def rows(
-        self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
-    ) -> list[dict[str, Any]]:
-        from mountopt.analysis.static import static_deflection
-
+    def rows(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        system = design.system
         out = []
         for case in self._cases(system):
             st = static_deflection(system, case=case)
@@ -152,35 +157,37 @@ class RollAxisAlignment(Criterion):
     name = "roll_axis"
 
     def __init__(self, max_angle_deg: float, crank_axis: Sequence[float] | None = None) -> None:
-        if not isinstance(max_angle_deg, int | float) or not 0 < max_angle_deg < 90:
+        if (
+            isinstance(max_angle_deg, bool)
+            or not isinstance(max_angle_deg, int | float)
+            or not 0 < max_angle_deg < 90
+        ):
             raise DesignError(
                 f"roll-axis angle must be between 0 and 90 degrees, got {max_angle_deg!r}"
             )
         self.max_angle_deg = float(max_angle_deg)
-        self.crank_axis = crank_axis
+        self.crank_axis = None if crank_axis is None else tuple(float(v) for v in crank_axis)
+        self.limit = NLPParameter("roll_axis_cos", math.cos(math.radians(self.max_angle_deg)))
 
-    def build(self, ctx: Any) -> Iterable[tuple[Any, float, float]]:
+    def to_params(self) -> dict[str, Any]:
+        axis = None if self.crank_axis is None else list(self.crank_axis)
+        return {"max_angle_deg": self.max_angle_deg, "crank_axis": axis}
+
+    def build(self, ctx: Any) -> Iterable[Row]:
         import casadi as ca
 
-        from mountopt.analysis.roll_axis import _crank, torque_roll_axis
-
         system = ctx.space.system
-        e = _crank(system, self.crank_axis)
+        e = crank_direction(system, self.crank_axis)
         t = torque_roll_axis(system, e)
         x = _lifted_static(ctx, np.concatenate([np.zeros(3), e]), "roll_torque")
         theta = x[3:]
-        cos_max = ctx.parameter("roll_axis_cos", math.cos(math.radians(self.max_angle_deg)))
+        cos_max = ctx.parameter(self.limit)
         norm = ca.sqrt(ca.sumsqr(theta) + 1e-30)
         yield (ca.dot(theta, ca.DM(t)) - cos_max * norm) / norm, 0.0, math.inf
 
-    def rows(
-        self, system: MountSystem, E: np.ndarray, values: Mapping[str, float]
-    ) -> list[dict[str, Any]]:
-        from mountopt.analysis.roll_axis import roll_axes
-
-        default = math.cos(math.radians(self.max_angle_deg))
-        limit = math.degrees(math.acos(float(values.get("roll_axis_cos", default))))
-        a = roll_axes(system, self.crank_axis).elastic_to_tra_deg
+    def rows(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        limit = math.degrees(math.acos(float(values[self.limit])))
+        a = roll_axes(design.system, self.crank_axis).elastic_to_tra_deg
         return [
             row("roll axis (deg)", "elastic axis to TRA", a, f"<= {limit:g}", a <= limit + 1e-4)
         ]

@@ -47,6 +47,7 @@ from mountopt.errors import InvalidSystemError, ProblemFileError, did_you_mean
 from mountopt.io import toml_writer
 from mountopt.io.atomic import write_text_atomic
 from mountopt.io.registry import find_problem, shipped_problems
+from mountopt.model.restraint import check_conditioning, check_restrained
 from mountopt.model.system import Body, LoadCase, Mount, MountSystem
 from mountopt.model.validate import number, vector
 
@@ -62,10 +63,10 @@ __all__ = [
 ]
 
 TOP_KEYS = {"name", "title", "source", "body", "mounts", "load_cases", "reference"}
-BODY_KEYS = {"mass", "inertia", "cg", "gravity", "dimensions", "crank_axis"}
+BODY_KEYS = {"mass", "inertia", "cg", "gravity", "dimensions", "crank_axis", "inertia_check"}
 LOAD_CASE_KEYS = {"name", "force", "moment", "gravity"}
 BODY_REQUIRED = ("mass", "inertia")
-MOUNT_KEYS = {"name", "position", "stiffness", "orientation"}
+MOUNT_KEYS = {"name", "position", "stiffness", "orientation", "limits"}
 MOUNT_REQUIRED = ("position", "stiffness")
 REFERENCE_KEYS = {
     "frequencies_hz",
@@ -234,11 +235,11 @@ def system_from_dict(
         raise ctx.error(exc.key, exc.message) from None
     if "reference" in data:
         _reference(ctx, data["reference"])  # validate now; read it with problem_reference()
-    # A system the mounts do not hold is bad input: say which motion is free.
-    from mountopt.analysis.restraint import check_restrained
-
+    # A system the mounts do not hold, or whose modes cannot be computed accurately, is
+    # bad input: say which motion is free, or how ill-conditioned it is.
     try:
         check_restrained(system)
+        check_conditioning(system)
     except InvalidSystemError as exc:
         raise ctx.error(exc.key, exc.message) from None
     return system
@@ -361,27 +362,33 @@ def system_to_dict(system: MountSystem) -> dict[str, Any]:
         body_data["dimensions"] = list(body.dimensions)
     if body.crank_axis is not None:
         body_data["crank_axis"] = list(body.crank_axis)
+    if body.inertia_check != "error":
+        body_data["inertia_check"] = body.inertia_check
     data: dict[str, Any] = {"name": system.name}
     if system.title:
         data["title"] = system.title
     if system.source:
         data["source"] = system.source
     data["body"] = body_data
-    data["mounts"] = [
-        {
-            "name": m.name,
-            "position": list(m.position),
-            "stiffness": list(m.stiffness),
-            "orientation": list(m.orientation),
-        }
-        for m in system.mounts
-    ]
+    data["mounts"] = [_mount_to_dict(m) for m in system.mounts]
     if system.load_cases:
         data["load_cases"] = [
             {"name": c.name, "force": list(c.force), "moment": list(c.moment), "gravity": c.gravity}
             for c in system.load_cases
         ]
     return data
+
+
+def _mount_to_dict(m: Mount) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "name": m.name,
+        "position": list(m.position),
+        "stiffness": list(m.stiffness),
+        "orientation": list(m.orientation),
+    }
+    if m.limits:
+        out["limits"] = {k: list(v) for k, v in m.limits.items()}
+    return out
 
 
 _UNITS = {

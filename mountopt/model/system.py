@@ -7,18 +7,27 @@ These classes only hold and validate numbers; the physics lives in
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from mountopt.errors import InvalidSystemError
+from mountopt.errors import InvalidSystemError, did_you_mean
 from mountopt.model.assembly import mass_matrix, stiffness_matrix
 from mountopt.model.validate import number as _number
 from mountopt.model.validate import vector as _vector
 
-__all__ = ["DOF_LABELS", "DOF_NAMES", "MOUNT_AXES", "Body", "LoadCase", "Mount", "MountSystem"]
+__all__ = [
+    "DOF_LABELS",
+    "DOF_NAMES",
+    "LIMIT_KEYS",
+    "MOUNT_AXES",
+    "Body",
+    "LoadCase",
+    "Mount",
+    "MountSystem",
+]
 
 #: Degree-of-freedom labels, in the order of every 6-vector and 6x6 matrix.
 DOF_LABELS = ("x", "y", "z", "rx", "ry", "rz")
@@ -33,6 +42,10 @@ DOF_NAMES = {
 }
 #: A mount's local axes, in the order of its three rates.
 MOUNT_AXES = ("compression", "lateral", "fore_aft")
+#: Keys of a mount's packaging box (``limits``): m, N/m and deg, absolute values.
+LIMIT_KEYS = ("x", "y", "z", *MOUNT_AXES, "theta_x", "theta_y", "theta_z")
+#: How the triangle inequality of the principal moments of inertia is enforced.
+INERTIA_CHECKS = ("error", "warn")
 
 Vector3 = tuple[float, float, float]
 
@@ -58,6 +71,9 @@ class Body:
     crank_axis : 3-vector, optional
         Direction of the crankshaft (or rotor) axis in body axes, for the torque roll axis;
         normalised on input.
+    inertia_check : {"error", "warn"}
+        A rigid body's principal moments satisfy ``J1 + J2 >= J3``; a tensor that does not
+        is an error (default) or, with ``"warn"``, a warning.
 
     Examples
     --------
@@ -71,6 +87,7 @@ class Body:
     gravity: Vector3 = (0.0, 0.0, -9.81)
     dimensions: Vector3 | None = None
     crank_axis: Vector3 | None = None
+    inertia_check: str = "error"
 
     def __post_init__(self) -> None:
         mass = _number("body.mass", self.mass)
@@ -95,6 +112,27 @@ class Body:
                 "body.inertia",
                 f"must be positive definite (smallest principal moment {eig[0]:.6g} kg m^2)",
             )
+        if self.inertia_check not in INERTIA_CHECKS:
+            raise InvalidSystemError(
+                "body.inertia_check",
+                f"expected one of {', '.join(INERTIA_CHECKS)}, got {self.inertia_check!r}",
+            )
+        # A rigid body has J1 + J2 >= J3 for its principal moments (equality: a flat plate);
+        # the diagonal alone can pass where the principal moments fail.
+        if eig[0] + eig[1] < eig[2] * (1.0 - 1e-9):
+            msg = (
+                f"not a rigid body: the principal moments {eig[0]:.6g}, {eig[1]:.6g}, "
+                f"{eig[2]:.6g} kg m^2 violate J1 + J2 >= J3"
+            )
+            if self.inertia_check == "error":
+                raise InvalidSystemError(
+                    "body.inertia", msg + ' (inertia_check = "warn" accepts it)'
+                )
+            import warnings
+
+            from mountopt.errors import PlausibilityWarning
+
+            warnings.warn(f"body.inertia: {msg}", PlausibilityWarning, stacklevel=3)
         object.__setattr__(self, "mass", mass)
         object.__setattr__(self, "inertia", inertia)
         object.__setattr__(self, "cg", _vector("body.cg", self.cg))
@@ -137,12 +175,17 @@ class Mount:
     orientation : 3-vector
         theta_X, theta_Y, theta_Z in degrees: the local axes start parallel to body X, Y, Z
         and are turned about body X, then body Y, then body Z (fixed axes).
+    limits : mapping, optional
+        Packaging box for a redesign, absolute values: ``x, y, z`` (m), ``compression,
+        lateral, fore_aft`` (N/m), ``theta_x, theta_y, theta_z`` (deg), each ``(lo, hi)``;
+        any subset. The design must start inside it.
     """
 
     name: str
     position: Vector3
     stiffness: Vector3
     orientation: Vector3 = (0.0, 0.0, 0.0)
+    limits: Mapping[str, tuple[float, float]] | None = field(default=None, hash=False)
 
     def __post_init__(self) -> None:
         key = "mount"  # the problem-file loader rewrites this to mounts[i]
@@ -161,6 +204,35 @@ class Mount:
             raise InvalidSystemError(f"{key}.stiffness", "all three rates are zero")
         object.__setattr__(self, "stiffness", rates)
         object.__setattr__(self, "orientation", _vector(f"{key}.orientation", self.orientation))
+        object.__setattr__(self, "limits", self._checked_limits(key))
+
+    def _checked_limits(self, key: str) -> dict[str, tuple[float, float]] | None:
+        if self.limits is None:
+            return None
+        if not isinstance(self.limits, Mapping):
+            raise InvalidSystemError(
+                f"{key}.limits", "expected a table such as { x = [lo, hi], theta_z = [lo, hi] }"
+            )
+        start = dict(zip(("x", "y", "z"), self.position, strict=True))
+        start.update(zip(MOUNT_AXES, self.stiffness, strict=True))
+        start.update(zip(("theta_x", "theta_y", "theta_z"), self.orientation, strict=True))
+        out = {}
+        for k, v in self.limits.items():
+            if k not in LIMIT_KEYS:
+                raise InvalidSystemError(
+                    f"{key}.limits.{k}", "unknown key" + did_you_mean(k, LIMIT_KEYS)
+                )
+            lo, hi = _vector(f"{key}.limits.{k}", v, 2)
+            if lo > hi:
+                raise InvalidSystemError(f"{key}.limits.{k}", f"lower {lo:g} is above upper {hi:g}")
+            slack = 1e-9 * max(abs(lo), abs(hi), 1.0)  # round-off of a design on its bound
+            if not lo - slack <= start[k] <= hi + slack:
+                raise InvalidSystemError(
+                    f"{key}.limits.{k}",
+                    f"the design starts outside its box: {start[k]:g} is not in [{lo:g}, {hi:g}]",
+                )
+            out[k] = (lo, hi)
+        return out
 
     def replace(self, **changes: Any) -> Mount:
         """A copy with some fields changed (validated again)."""
@@ -278,8 +350,6 @@ class MountSystem:
         for m in self.mounts:
             if m.name == name:
                 return m
-        from mountopt.errors import did_you_mean
-
         raise KeyError(f"no mount {name!r}" + did_you_mean(name, self.mount_names))
 
     def static_loads(self) -> dict[str, np.ndarray]:

@@ -10,7 +10,7 @@ import numpy as np
 
 from mountopt.errors import InvalidSystemError
 
-__all__ = ["number", "vector"]
+__all__ = ["check_band", "nonnegative", "number", "vector"]
 
 
 def vector(key: str, value: Any, length: int = 3) -> tuple[float, ...]:
@@ -30,3 +30,44 @@ def number(key: str, value: Any) -> float:
     if not math.isfinite(out):
         raise InvalidSystemError(key, f"must be finite, got {out}")
     return out
+
+
+def check_band(band: Any, what: str = "band") -> tuple[float, float]:
+    """Validate a frequency band ``(lo, hi)`` in Hz (``DesignError`` naming ``what``).
+
+    Examples
+    --------
+    >>> check_band([9, 13.5])
+    (9.0, 13.5)
+    """
+    from mountopt.errors import DesignError
+
+    try:
+        if isinstance(band, str | bytes):
+            raise TypeError
+        lo, hi = (float(v) for v in band)
+    except (TypeError, ValueError):
+        raise DesignError(f"{what} must be two numbers LO HI (Hz), got {band!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise DesignError(f"{what} edges must be finite, got {lo} {hi}")
+    if lo < 0:
+        raise DesignError(f"{what} LO must not be negative, got {lo}")
+    if lo >= hi:
+        raise DesignError(f"{what} LO must be below HI, got LO={lo:g} >= HI={hi:g}")
+    return lo, hi
+
+
+def nonnegative(name: str, value: Any, positive: bool = False) -> float:
+    """A finite number ``>= 0`` (``> 0`` if ``positive``), else a DesignError naming it."""
+    from mountopt.errors import DesignError
+
+    if isinstance(value, bool):
+        raise DesignError(f"{name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise DesignError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v < 0 or (positive and v == 0):
+        need = "positive" if positive else "non-negative"
+        raise DesignError(f"{name} must be a {need} finite number, got {v}")
+    return v

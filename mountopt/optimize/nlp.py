@@ -1,4 +1,4 @@
-"""The redesign NLP for IPOPT, built once and solved many times.
+"""The redesign NLP for IPOPT, built once per problem structure and solved many times.
 
 Variables: the normalised design changes ``E`` and, for every eigenproblem in the model, a
 lifted eigenpair block ``(V, mu)``. With ``M = L L^T`` and a fixed scale ``s``,
@@ -14,46 +14,54 @@ exact first and second derivatives. The paper's penalties are symmetric in the e
 so no mode ordering is needed. Blocks start from ``numpy.linalg.eigh`` of ``A`` at the start
 design.
 
-Changing data (band edges, weights, dead band, margin, constraint limits) are NLP parameters,
-and the variable bounds are per solve, so one build serves a whole sweep.
+Changing data (band edges, weights, dead band, margin, limits) are NLP parameters
+(:mod:`mountopt.optimize.parameters`) and the variable bounds are per solve, so one build
+serves a whole sweep. Criteria add their rows through :class:`NLPContext`.
 """
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import math
 import signal
 import threading
 import time
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
-from typing import Any, Protocol
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from mountopt.errors import DesignError
-from mountopt.optimize.design import DesignSpace
+from mountopt.model import eigen
+from mountopt.model.design import DesignSpace
+from mountopt.optimize.criterion import Criterion
+from mountopt.optimize.parameters import (
+    DEADBAND,
+    F_HI,
+    F_LO,
+    MARGIN,
+    WEIGHT_A,
+    WEIGHT_B,
+    NLPParameter,
+    ParameterValues,
+)
 from mountopt.optimize.penalties import band_bump
+from mountopt.optimize.problem import RedesignProblem
 from mountopt.optimize.status import from_ipopt
 
 __all__ = [
-    "VARIANTS",
+    "HESSIANS",
     "EigenBlock",
-    "NLPConstraint",
     "NLPContext",
     "RawSolve",
     "RedesignNLP",
+    "StartPoint",
     "default_ipopt_options",
     "frequency_scale",
 ]
 
-VARIANTS = ("penalty", "clear-band")
-OBJECTIVES = ("sum_squares", "size_penalty")
-TWO_PI = 2.0 * math.pi
-#: clear-band keeps frequencies this far (Hz) beyond ``band +- margin``, so that the
-#: independent eigh check of the final design holds strictly, not just to IPOPT's tolerance.
-CLEARANCE_GUARD_HZ = 1e-3
+HESSIANS = ("exact", "limited-memory")
 MU_FLOOR = 1e-6
 
 
@@ -76,11 +84,11 @@ def default_ipopt_options() -> dict[str, Any]:
     }
 
 
-def frequency_scale(system_frequencies_hz: Sequence[float]) -> float:
+def frequency_scale(system_frequencies_hz: Any) -> float:
     """``s = (2 pi f_ref)^2`` with ``f_ref`` the geometric mean of the start frequencies."""
     f = np.asarray(system_frequencies_hz, dtype=float)
     f_ref = float(np.exp(np.mean(np.log(np.clip(f, 1e-3, None)))))
-    return (TWO_PI * f_ref) ** 2
+    return float(eigen.eigenvalue_of_hz(f_ref))
 
 
 @contextlib.contextmanager
@@ -123,8 +131,8 @@ class EigenBlock:
     A: Any  # 6x6 CasADi expression of E (and parameters)
     V: Any  # 6x6 symbols
     mu: Any  # 6 symbols
-    A_function: Any  # casadi.Function (E, p) -> A, for the start guess
     scale: float
+    A_function: Any = None  # casadi.Function (E, p) -> A, for the start guess
 
     @property
     def variables(self) -> Any:
@@ -151,16 +159,35 @@ class EigenBlock:
         import casadi as ca
 
         floor = 0.5 * (self.mu + ca.sqrt(self.mu**2 + MU_FLOOR**2))
-        return ca.sqrt(self.scale * floor) / TWO_PI
+        return ca.sqrt(self.scale * floor) / eigen.TWO_PI
 
     def start(self, E0: np.ndarray, p: np.ndarray) -> np.ndarray:
-        a = np.array(self.A_function(E0, p))
-        mu, v = np.linalg.eigh(0.5 * (a + a.T))
+        mu, v = np.linalg.eigh(np.array(self.A_function(E0, p)))
         return np.concatenate([v.ravel(order="F"), mu])
 
 
+@dataclass(frozen=True)
+class StartPoint:
+    """A start design and the main block's eigenpairs there (for ``start_parameters``)."""
+
+    E: np.ndarray
+    V: np.ndarray  # whitened eigenvectors (columns) of the main block at E
+    mu: np.ndarray  # their scaled eigenvalues
+    linv: np.ndarray
+    scale: float
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return eigen.hz(self.scale * self.mu)
+
+    @property
+    def shares(self) -> np.ndarray:
+        """Energy fractions ``(6 DOF, 6 lifted columns)`` at the start."""
+        return eigen.whitened_shares(self.V, self.linv)
+
+
 class NLPContext:
-    """What a constraint sees while the NLP is built: symbols, blocks and parameters."""
+    """What a criterion sees while the NLP is built: symbols, lifted blocks and parameters."""
 
     def __init__(self, space: DesignSpace, scale: float) -> None:
         import casadi as ca
@@ -168,97 +195,96 @@ class NLPContext:
         self.space = space
         self.scale = scale
         self.E = ca.SX.sym("E", space.size)
-        chol = np.linalg.cholesky(space.system.mass_matrix())
-        self.Linv = np.linalg.inv(chol)
+        self.linv = eigen.whitening(space.system.mass_matrix())
         self.blocks: list[EigenBlock] = []
-        self.variables: list[tuple[Any, Any]] = []  # (symbols, start(E0, p) -> array)
-        self.pending_equalities: list[Any] = []  # equations g = 0 of lifted variables
-        self.size: Any = None  # S(E), set by RedesignNLP before constraints are built
-        self._params: dict[str, tuple[Any, float]] = {}
-
-    def parameter(self, name: str, default: float = 0.0) -> Any:
-        """A named NLP parameter (set per solve); the same symbol for the same name."""
-        import casadi as ca
-
-        if name not in self._params:
-            self._params[name] = (ca.SX.sym(name), float(default))
-        return self._params[name][0]
+        self.variables: list[tuple[Any, Callable[[np.ndarray, np.ndarray], np.ndarray]]] = []
+        self.equalities: list[Any] = []
+        self.extra_rows: list[tuple[Any, float, float]] = []
+        self.size: Any = None  # S(E), set by RedesignNLP before the criteria are built
+        self._params: dict[NLPParameter, Any] = {}
+        self._mode_frequencies: Any = None
 
     @property
-    def parameter_names(self) -> list[str]:
+    def system(self) -> Any:
+        return self.space.system
+
+    @property
+    def main(self) -> EigenBlock:
+        """The eigen block of the design itself."""
+        return self.blocks[0]
+
+    def parameter(self, handle: NLPParameter) -> Any:
+        """The symbol of an NLP parameter (the same symbol for the same handle)."""
+        import casadi as ca
+
+        if handle not in self._params:
+            self._params[handle] = ca.SX.sym(handle.name, handle.size)
+        return self._params[handle]
+
+    @property
+    def parameters(self) -> list[NLPParameter]:
         return list(self._params)
 
     @property
     def p(self) -> Any:
         import casadi as ca
 
-        return ca.vertcat(*[sym for sym, _ in self._params.values()])
+        return ca.vertcat(*self._params.values())
 
-    def parameter_defaults(self) -> dict[str, float]:
-        return {k: d for k, (_, d) in self._params.items()}
+    def parameter_vector(self, values: ParameterValues) -> np.ndarray:
+        unknown = [h.name for h in values if h not in self._params]
+        if unknown:
+            raise DesignError(f"unknown NLP parameters: {sorted(unknown)}")
+        parts = [h.vector(values[h]) for h in self._params]
+        return np.concatenate(parts) if parts else np.zeros(0)
 
     def add_eigen_block(self, stiffness: Any, name: str) -> EigenBlock:
         """Lift ``K u = lambda M u`` for a stiffness expression ``K(E)`` into the NLP."""
         import casadi as ca
 
-        Linv = ca.DM(self.Linv)
-        A = Linv @ stiffness @ Linv.T / self.scale
-        A = 0.5 * (A + A.T)
         k = len(self.blocks)
         block = EigenBlock(
             name=name,
-            A=A,
+            A=eigen.whiten(stiffness, self.linv, self.scale),
             V=ca.SX.sym(f"V{k}", 6, 6),
             mu=ca.SX.sym(f"mu{k}", 6),
-            A_function=None,
             scale=self.scale,
         )
         self.blocks.append(block)
         return block
 
-    def add_variables(self, name: str, n: int, start: Any) -> Any:
-        """New NLP variables (free, ``n`` of them); ``start(E0, p)`` gives their start values."""
+    def add_variables(
+        self, name: str, n: int, start: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    ) -> Any:
+        """New free NLP variables; ``start(E0, p)`` gives their start values."""
         import casadi as ca
 
         sym = ca.SX.sym(name, n)
         self.variables.append((sym, start))
         return sym
 
+    def add_equalities(self, expr: Any) -> None:
+        """Equations ``expr = 0`` that define lifted variables (scaled to order one)."""
+        self.equalities.append(expr)
+
     def mu_of(self, frequency_hz: Any) -> Any:
         """Scaled eigenvalue of a frequency (Hz): ``(2 pi f)^2 / s``."""
-        return (TWO_PI * frequency_hz) ** 2 / self.scale
+        return eigen.eigenvalue_of_hz(frequency_hz) / self.scale
 
+    def mode_frequencies(self) -> Any:
+        """The main block's frequencies in ascending order (mode 1 first), as expressions.
 
-class NLPConstraint(Protocol):
-    """Something that adds constraints ``lb <= g <= ub`` (numbers) to the NLP."""
-
-    name: str
-
-    def build(self, ctx: NLPContext) -> Iterable[tuple[Any, float, float]]: ...
-
-
-class BandClearance:
-    """Every frequency of the given blocks outside ``[f_lo - margin, f_hi + margin]``.
-
-    Smooth form, per eigenvalue: ``(mu_i - mu_lo)(mu_i - mu_hi) >= 0``.
-    """
-
-    name = "band_clearance"
-
-    def __init__(self, blocks: Sequence[EigenBlock] | None = None) -> None:
-        self._blocks = blocks
-
-    def build(self, ctx: NLPContext) -> Iterable[tuple[Any, float, float]]:
-        import casadi as ca
-
-        lo = ctx.parameter("f_lo")
-        hi = ctx.parameter("f_hi")
-        margin = ctx.parameter("margin")
-        mu_lo = ctx.mu_of(ca.fmax(lo - margin - CLEARANCE_GUARD_HZ, 0.0))
-        mu_hi = ctx.mu_of(hi + margin + CLEARANCE_GUARD_HZ)
-        for block in self._blocks or ctx.blocks[:1]:
-            for i in range(6):
-                yield (block.mu[i] - mu_lo) * (block.mu[i] - mu_hi), 0.0, math.inf
+        The lifted columns are unordered; this adds ``mu_1 <= mu_2 <= ... <= mu_6`` (once),
+        which selects the sorted eigenpairs. A crossing of two modes then needs the
+        eigenvectors to swap, which IPOPT cannot do smoothly: use it for requirements on a
+        mode *number*, and the DOF assignment for requirements on a mode's *kind*.
+        """
+        if self._mode_frequencies is None:
+            mu = self.main.mu
+            for i in range(5):
+                self.extra_rows.append((mu[i + 1] - mu[i], 0.0, math.inf))
+            self._mode_frequencies = self.main.frequencies()
+        return self._mode_frequencies
 
 
 @dataclass(frozen=True)
@@ -276,26 +302,17 @@ class RawSolve:
     solve_time_s: float
     max_constraint_violation: float
     evaluations: int = 0  # objective evaluations (IPOPT's n_call_nlp_f)
-    start_parameters: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    start_parameters: Mapping[NLPParameter, Any] = field(default_factory=dict)
 
 
 class RedesignNLP:
-    """The NLP of a redesign, built once for a design space, variant and constraint set.
+    """The NLP of a redesign problem's structure, built once.
 
     Parameters
     ----------
-    space : DesignSpace
-        Free parameters, scales and (default) bounds.
-    variant : {"penalty", "clear-band"}
-        ``penalty``: minimise ``a F + b S`` (the paper). ``clear-band``: minimise the size of
-        change subject to every frequency outside the band (plus ``margin``).
-    objective : {"sum_squares", "size_penalty"}
-        clear-band's measure of change: ``sum E^2`` or the dead-banded ``S``.
-    deadband : bool
-        Build the dead band of ``S`` (slack variables ``t >= |E| - A``, ``t >= 0``); without
-        it ``S = sum E^2`` (``A = 0``), with fewer variables.
-    constraints : sequence
-        Extra :class:`NLPConstraint` objects (issue-7 criteria, robustness corners, ...).
+    problem : RedesignProblem
+        Its structure (variant, design space, objective, criteria) is built; its data (band,
+        weights, ...) are only defaults, every solve passes its own.
     hessian : {"exact", "limited-memory"}
     ipopt_options : mapping, optional
         Overrides of :func:`default_ipopt_options` (``ipopt.`` prefix as in CasADi).
@@ -303,39 +320,26 @@ class RedesignNLP:
 
     def __init__(
         self,
-        space: DesignSpace,
-        variant: str = "penalty",
+        problem: RedesignProblem,
         *,
-        objective: str = "sum_squares",
-        deadband: bool = False,
-        constraints: Sequence[NLPConstraint] = (),
         hessian: str = "exact",
         ipopt_options: Mapping[str, Any] | None = None,
-        scale: float | None = None,
         verbose: bool = False,
+        scale: float | None = None,
     ) -> None:
         import casadi as ca
 
-        from mountopt.analysis.modal import natural_frequencies
-
-        if variant not in VARIANTS:
-            from mountopt.errors import did_you_mean
-
-            raise DesignError(f"unknown variant {variant!r}" + did_you_mean(variant, VARIANTS))
-        if objective not in OBJECTIVES:
-            from mountopt.errors import did_you_mean
-
-            raise DesignError(
-                f"unknown objective {objective!r}" + did_you_mean(objective, OBJECTIVES)
-            )
-        if hessian not in ("exact", "limited-memory"):
+        if hessian not in HESSIANS:
             raise DesignError(f"hessian must be 'exact' or 'limited-memory', got {hessian!r}")
-        self.space = space
-        self.variant = variant
-        self.objective_kind = objective
-        self.deadband = bool(deadband)
         t_build = time.perf_counter()
-        f0 = natural_frequencies(space.system)
+        self.problem = problem
+        space = problem.space
+        self.space = space
+        self.variant = problem.variant
+        self.deadband = problem.needs_deadband
+        f0 = eigen.hz(
+            eigen.eigenvalues(space.system.stiffness_matrix(), space.system.mass_matrix())
+        )
         self.scale = float(scale) if scale is not None else frequency_scale(f0)
         ctx = NLPContext(space, self.scale)
         self.context = ctx
@@ -343,17 +347,17 @@ class RedesignNLP:
         n = space.size
         main = ctx.add_eigen_block(space.stiffness_matrix(E), "design")
 
-        # Register the core parameters first, in a fixed order.
-        f_lo, f_hi = ctx.parameter("f_lo", 0.0), ctx.parameter("f_hi", 0.0)
-        a, b = ctx.parameter("a", 1.0), ctx.parameter("b", 1.0)
-        dead = ctx.parameter("deadband", 0.0)
-        ctx.parameter("margin", 0.0)
+        # The core parameters first, in a fixed order.
+        f_lo, f_hi = ctx.parameter(F_LO), ctx.parameter(F_HI)
+        a, b = ctx.parameter(WEIGHT_A), ctx.parameter(WEIGHT_B)
+        dead = ctx.parameter(DEADBAND)
+        ctx.parameter(MARGIN)
 
         slack = ca.SX.sym("t", n) if self.deadband else ca.SX(0, 1)
         size = ca.sumsqr(slack) if self.deadband else ca.sumsqr(E)
         ctx.size = size  # S(E), for constraints on the size of change
         # penalty: epigraph variables z_i >= max(p(f_i), 0), F = 2 sum z_i^2 (see band_bump)
-        bump = ca.SX.sym("z", 6) if variant == "penalty" else ca.SX(0, 1)
+        bump = ca.SX.sym("z", 6) if self.variant == "penalty" else ca.SX(0, 1)
 
         g_parts: list[Any] = []
         lbg: list[float] = []
@@ -370,31 +374,29 @@ class RedesignNLP:
             add(slack - E + dead, 0.0, math.inf)
             add(slack + E + dead, 0.0, math.inf)
 
-        extra = list(constraints)
-        if variant == "clear-band":
-            extra.insert(0, BandClearance([main]))
-            objective_expr = size if objective == "size_penalty" else ca.sumsqr(E)
+        if self.variant == "clear-band":
+            objective_expr = size if problem.objective == "size_penalty" else ca.sumsqr(E)
         else:
-            self._bump_expr = band_bump(main.frequencies(), f_lo, f_hi)
-            add(bump - self._bump_expr, 0.0, math.inf)
+            add(bump - band_bump(main.frequencies(), f_lo, f_hi), 0.0, math.inf)
             objective_expr = a * 2.0 * ca.sumsqr(bump) + b * size
 
+        self.criteria: tuple[Criterion, ...] = problem.criteria
         self.constraint_rows: list[tuple[str, int, int]] = []
-        for con in extra:
+        for criterion in self.criteria:
             start = len(lbg)
-            for expr, lo, hi in con.build(ctx):
+            for expr, lo, hi in criterion.build(ctx):
                 add(ca.vertcat(expr), lo, hi)
-            self.constraint_rows.append((con.name, start, len(lbg)))
-
-        for eq in ctx.pending_equalities:
+            self.constraint_rows.append((criterion.name, start, len(lbg)))
+        for expr, lo, hi in ctx.extra_rows:
+            add(ca.vertcat(expr), lo, hi)
+        for eq in ctx.equalities:
             add(eq, 0.0, 0.0)
-        # eigen equations of every block (blocks may have been added by constraints)
+        # eigen equations of every block (blocks may have been added by criteria)
         self.eigen_rows = len(lbg)
         for block in ctx.blocks:
             add(block.residuals(), 0.0, 0.0)
             block.A_function = ca.Function(f"A_{block.name}", [E, ctx.p], [block.A])
 
-        self.constraints = extra
         x = ca.vertcat(
             E, slack, bump, *[blk.variables for blk in ctx.blocks], *[v for v, _ in ctx.variables]
         )
@@ -416,59 +418,46 @@ class RedesignNLP:
         self._freq_functions = [
             ca.Function(f"f_{blk.name}", [x], [blk.frequencies()]) for blk in ctx.blocks
         ]
-        self._defaults = ctx.parameter_defaults()
         self.build_time_s = time.perf_counter() - t_build
 
-    @property
-    def parameter_names(self) -> list[str]:
-        return self.context.parameter_names
-
-    def parameter_vector(self, values: Mapping[str, float]) -> np.ndarray:
-        unknown = set(values) - set(self._defaults)
-        if unknown:
-            raise DesignError(f"unknown NLP parameters: {sorted(unknown)}")
-        merged = {**self._defaults, **{k: float(v) for k, v in values.items()}}
-        return np.array([merged[k] for k in self.parameter_names])
-
     def start_vector(
-        self, E0: np.ndarray, values: Mapping[str, float]
-    ) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
-        """Start point ``x0`` and parameter vector ``p`` for a start design ``E0``.
+        self, E0: np.ndarray, values: ParameterValues
+    ) -> tuple[np.ndarray, np.ndarray, dict[NLPParameter, Any]]:
+        """Start point ``x0``, parameter vector ``p`` and per-start parameters for ``E0``.
 
-        Constraints may set parameters from the start design's modes (``start_parameters``,
-        e.g. which mode is the bounce mode); those are returned too.
+        Criteria may set parameters from the start design's modes (``start_parameters``,
+        e.g. which lifted mode is the bounce mode); those are returned too.
         """
-        values = dict(values)
-        p = self.parameter_vector(values)
-        blocks = [blk.start(E0, p) for blk in self.context.blocks]
-        V0 = blocks[0][:36].reshape(6, 6, order="F")
-        mu0 = blocks[0][36:]
-        per_start: dict[str, float] = {}
-        for con in self.constraints:
-            hook = getattr(con, "start_parameters", None)
-            if hook is not None:
-                per_start.update(hook(self, E0, V0, mu0))
+        ctx = self.context
+        p = ctx.parameter_vector(values)
+        blocks = [blk.start(E0, p) for blk in ctx.blocks]
+        start = StartPoint(
+            E=E0,
+            V=blocks[0][:36].reshape(6, 6, order="F"),
+            mu=blocks[0][36:],
+            linv=ctx.linv,
+            scale=self.scale,
+        )
+        per_start: dict[NLPParameter, Any] = {}
+        for criterion in self.criteria:
+            per_start.update(criterion.start_parameters(start))
         if per_start:
-            values.update(per_start)
-            p = self.parameter_vector(values)
+            values = values.updated(per_start)
+            p = ctx.parameter_vector(values)
         parts = [np.asarray(E0, dtype=float)]
         if self._n_slack:
-            deadband = float(values.get("deadband", 0.0))
-            parts.append(np.maximum(np.abs(E0) - deadband, 0.0) + 1e-3)
+            parts.append(np.maximum(np.abs(E0) - float(values[DEADBAND]), 0.0) + 1e-3)
         if self._n_bump:
-            f0 = np.sqrt(self.scale * np.clip(mu0, 0.0, None)) / TWO_PI
-            lo, hi = float(values.get("f_lo", 0.0)), float(values.get("f_hi", 0.0))
-            parts.append(np.maximum(band_bump(f0, lo, hi), 0.0) + 1e-3)
+            lo, hi = float(values[F_LO]), float(values[F_HI])
+            parts.append(np.maximum(band_bump(start.frequencies_hz, lo, hi), 0.0) + 1e-3)
         parts.extend(blocks)
-        parts.extend(
-            np.asarray(start(E0, p), dtype=float).ravel() for _, start in self.context.variables
-        )
+        parts.extend(np.asarray(fn(E0, p), dtype=float).ravel() for _, fn in ctx.variables)
         return np.concatenate(parts), p, per_start
 
     def solve(
         self,
-        E0: Sequence[float] | np.ndarray | None = None,
-        values: Mapping[str, float] | None = None,
+        E0: np.ndarray | None,
+        values: ParameterValues,
         lower: np.ndarray | None = None,
         upper: np.ndarray | None = None,
     ) -> RawSolve:
@@ -478,7 +467,7 @@ class RedesignNLP:
         lower = self.space.lower if lower is None else np.asarray(lower, dtype=float)
         upper = self.space.upper if upper is None else np.asarray(upper, dtype=float)
         E0 = np.clip(E0, lower, upper)
-        x0, p, per_start = self.start_vector(E0, dict(values or {}))
+        x0, p, per_start = self.start_vector(E0, values)
         lbx = np.full(self.n_variables, -np.inf)
         ubx = np.full(self.n_variables, np.inf)
         lbx[:n], ubx[:n] = lower, upper
@@ -494,7 +483,7 @@ class RedesignNLP:
         freqs = tuple(np.sort(np.array(fn(x)).ravel()) for fn in self._freq_functions)
         ret = str(stats.get("return_status", "unknown"))
         return RawSolve(
-            E=x[:n].copy(),
+            E=np.clip(x[:n], lower, upper),
             x=x,
             nlp_frequencies_hz=freqs[0],
             block_frequencies_hz=freqs,

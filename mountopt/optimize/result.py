@@ -1,11 +1,16 @@
-"""The result of a redesign: immutable, checked with plain numpy/scipy, exportable."""
+"""The result of a redesign: its problem, the design, the penalties, the solver statistics.
+
+Kept apart as cvxpy keeps status, value and solver statistics apart, and serialised from one
+place: each part has ``to_dict``; :meth:`OptimizationResult.to_dict` (JSON) and
+:meth:`OptimizationResult.to_row` (a sweep's CSV row, a benchmark's record) compose them.
+"""
 
 from __future__ import annotations
 
 import io
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -13,10 +18,10 @@ import numpy as np
 import pandas as pd
 
 from mountopt.model.system import MOUNT_AXES, MountSystem
-from mountopt.optimize.design import GROUPS, DesignSpace
 from mountopt.optimize.penalties import count_in_band
+from mountopt.optimize.problem import RedesignProblem
 
-__all__ = ["OptimizationResult"]
+__all__ = ["Design", "OptimizationResult", "Penalties", "SolverStats", "records"]
 
 
 def _frozen(a: Any) -> np.ndarray:
@@ -25,76 +30,148 @@ def _frozen(a: Any) -> np.ndarray:
     return out
 
 
-def _records(df: pd.DataFrame) -> list[dict[str, Any]]:
+def records(df: pd.DataFrame) -> list[dict[str, Any]]:
     """DataFrame rows as dicts, with NaN as None (valid JSON)."""
     return df.astype(object).where(df.notna(), None).to_dict(orient="records")
 
 
 @dataclass(frozen=True, eq=False)
+class Design:
+    """The final design, checked with scipy ``eigh`` (not the NLP's variables)."""
+
+    E: np.ndarray = field(repr=False)
+    system: MountSystem = field(repr=False)
+    frequencies_hz: np.ndarray = field(repr=False)
+    nlp_frequencies_hz: np.ndarray = field(repr=False)
+    frequency_check_error_hz: float
+
+    def __post_init__(self) -> None:
+        for name in ("E", "frequencies_hz", "nlp_frequencies_hz"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "E": self.E.tolist(),
+            "frequencies_hz": self.frequencies_hz.tolist(),
+            "nlp_frequencies_hz": self.nlp_frequencies_hz.tolist(),
+            "frequency_check_error_hz": self.frequency_check_error_hz,
+        }
+
+
+@dataclass(frozen=True)
+class Penalties:
+    """The paper's ``F``, ``S`` and ``P = a F + b S`` of the final design, and the objective."""
+
+    F: float
+    S: float
+    P: float
+    objective: float
+    initial_F: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class SolverStats:
+    """How the answer was found: the best start's IPOPT run, and the multistart."""
+
+    iterations: int
+    evaluations: int
+    solve_time_s: float
+    total_time_s: float
+    build_time_s: float
+    return_status: str
+    best_start: int
+    n_starts: int
+    n_success: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True, eq=False)
 class OptimizationResult:
-    """A redesign and how it was found.
+    """A redesign, the problem it answers, and how it was found.
 
     The reported frequencies, ``F``, ``S`` and ``P`` come from an independent analysis of
-    the final design (scipy ``eigh``), not from the NLP's variables; ``success`` is true only
-    if IPOPT converged *and* that check agrees (see :mod:`mountopt.optimize.status`).
+    the final design (scipy ``eigh``); ``success`` is true only if IPOPT converged *and* that
+    check agrees (see :mod:`mountopt.optimize.status`).
 
     Attributes
     ----------
-    variant : str
-        ``"penalty"`` or ``"clear-band"``.
+    problem : RedesignProblem
+        What was solved (settings live there: ``result.problem.band``, ``.weights``, ...).
     status : str
         One of :data:`mountopt.optimize.status.STATUSES`.
     success : bool
     message : str
         One line saying what happened.
-    band : (float, float)
-        The undesirable band (Hz).
-    initial, final : MountSystem
-        Start and redesigned systems (``final`` is the start design if nothing was found).
-    E : ndarray
-        Normalised changes of the final design.
-    initial_frequencies_hz, frequencies_hz : ndarray
-        Natural frequencies before and after (checked with eigh), ascending.
-    F, S, P : float
-        Band penalty, size-of-change penalty and ``a F + b S`` of the final design.
+    design : Design
+        Normalised changes, final system, checked and NLP frequencies.
+    penalties : Penalties
+    stats : SolverStats
     starts : DataFrame
         One row per start: status, objective, F, S, iterations, time.
+    constraints : DataFrame
+        Every criterion's rows on the final design (numpy/scipy).
     """
 
-    variant: str
+    problem: RedesignProblem = field(repr=False)
     status: str
     success: bool
     message: str
-    band: tuple[float, float]
-    margin: float
-    weights: tuple[float, float]
-    deadband: float
-    objective: str
-    space: DesignSpace = field(repr=False)
-    initial: MountSystem = field(repr=False)
-    final: MountSystem = field(repr=False)
-    E: np.ndarray = field(repr=False)
-    initial_frequencies_hz: np.ndarray = field(repr=False)
-    frequencies_hz: np.ndarray = field(repr=False)
-    nlp_frequencies_hz: np.ndarray = field(repr=False)
-    frequency_check_error_hz: float
-    F: float
-    S: float
-    P: float
-    initial_F: float
-    iterations: int
-    solve_time_s: float
-    total_time_s: float
-    return_status: str
-    best_start: int
+    design: Design = field(repr=False)
+    penalties: Penalties
+    stats: SolverStats = field(repr=False)
     starts: pd.DataFrame = field(repr=False)
     constraints: pd.DataFrame = field(repr=False, default_factory=pd.DataFrame)
+    initial_frequencies_hz: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        for name in ("E", "initial_frequencies_hz", "frequencies_hz", "nlp_frequencies_hz"):
-            object.__setattr__(self, name, _frozen(getattr(self, name)))
+        object.__setattr__(self, "initial_frequencies_hz", _frozen(self.initial_frequencies_hz))
 
-    # --- derived ---------------------------------------------------------------------
+    # --- the usual questions, answered from the parts ----------------------------------
+    @property
+    def initial(self) -> MountSystem:
+        return self.problem.system
+
+    @property
+    def final(self) -> MountSystem:
+        return self.design.system
+
+    @property
+    def E(self) -> np.ndarray:
+        return self.design.E
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.design.frequencies_hz
+
+    @property
+    def space(self) -> Any:
+        return self.problem.space
+
+    @property
+    def band(self) -> tuple[float, float]:
+        return self.problem.require_band()
+
+    @property
+    def F(self) -> float:
+        return self.penalties.F
+
+    @property
+    def S(self) -> float:
+        return self.penalties.S
+
+    @property
+    def P(self) -> float:
+        return self.penalties.P
+
+    @property
+    def initial_F(self) -> float:
+        return self.penalties.initial_F
+
     @property
     def in_band(self) -> np.ndarray:
         """Which final frequencies lie strictly inside the band."""
@@ -111,29 +188,44 @@ class OptimizationResult:
         return int(count_in_band(self.initial_frequencies_hz, *self.band))
 
     @property
+    def largest_changes(self) -> dict[str, float]:
+        """Largest ``|change|`` per free group: m, fraction and deg."""
+        return self.space.largest_changes(self.E)
+
+    @property
+    def at_bounds(self) -> list[tuple[str, str]]:
+        """Parameters on a bound of the design space: ``(label, "lower" | "upper")``."""
+        return self.space.at_bounds(self.E)
+
+    @property
     def changes(self) -> pd.DataFrame:
         """The paper's Table 5: new values and changes of every free parameter.
 
-        Stiffness rows list the three rates (N/m) of a mount with their common % change.
+        Stiffness rows list the rates (N/m) a factor scales, with their common % change.
         """
+        bound = dict(self.at_bounds)
         rows = []
         for j, p in enumerate(self.space.parameters):
             m0 = self.initial.mounts[p.mount_index]
             m1 = self.final.mounts[p.mount_index]
-            if p.group == "stiffness":
-                for i, axis in enumerate(MOUNT_AXES):
+            common = {
+                "mount": p.mount,
+                "group": p.group,
+                "E": self.E[j],
+                "at_bound": bound.get(p.label, ""),
+            }
+            if p.is_factor:
+                for i in p.axes:
                     k0, k1 = m0.stiffness[i], m1.stiffness[i]
                     rows.append(
                         {
-                            "mount": p.mount,
-                            "group": p.group,
-                            "parameter": axis,
+                            **common,
+                            "parameter": MOUNT_AXES[i],
                             "unit": "N/m",
                             "initial": k0,
                             "final": k1,
                             "change": k1 - k0,
                             "change_pct": 100.0 * (k1 - k0) / k0 if k0 else math.nan,
-                            "E": self.E[j],
                         }
                     )
                 continue
@@ -143,29 +235,28 @@ class OptimizationResult:
                 v0, v1, unit = m0.orientation[p.component], m1.orientation[p.component], "deg"
             rows.append(
                 {
-                    "mount": p.mount,
-                    "group": p.group,
+                    **common,
                     "parameter": p.name,
                     "unit": unit,
                     "initial": v0,
                     "final": v1,
                     "change": v1 - v0,
                     "change_pct": math.nan,
-                    "E": self.E[j],
                 }
             )
-        return pd.DataFrame(rows)
-
-    @property
-    def largest_changes(self) -> dict[str, float]:
-        """Largest ``|change|`` per free group: m, fraction and deg."""
-        out: dict[str, float] = {}
-        groups = self.space.groups_of()
-        for g in GROUPS:
-            mask = groups == g
-            if mask.any():
-                out[g] = float(np.abs(self.E[mask] * self.space.scale_vector[mask]).max())
-        return out
+        columns = [
+            "mount",
+            "group",
+            "parameter",
+            "unit",
+            "initial",
+            "final",
+            "change",
+            "change_pct",
+            "E",
+            "at_bound",
+        ]
+        return pd.DataFrame(rows, columns=columns)
 
     @property
     def frequencies(self) -> pd.DataFrame:
@@ -182,7 +273,47 @@ class OptimizationResult:
             index=pd.Index(range(1, 7), name="mode"),
         )
 
-    # --- export ----------------------------------------------------------------------
+    # --- serialisation, from the parts ---------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: status, the design and penalties at the top, then the rest by part."""
+        out: dict[str, Any] = {
+            "success": self.success,
+            "status": self.status,
+            "message": self.message,
+            **self.design.to_dict(),
+            "initial_frequencies_hz": self.initial_frequencies_hz.tolist(),
+            **self.penalties.to_dict(),
+            "largest_changes": self.largest_changes,
+            "at_bounds": [{"parameter": k, "bound": v} for k, v in self.at_bounds],
+            "solver": self.stats.to_dict(),
+            "problem": self.problem.to_dict(with_system=False),
+            "starts": records(self.starts),
+            "changes": records(self.changes),
+            "constraints": records(self.constraints),
+        }
+        if self.problem.band is not None:
+            out["in_band"] = self.in_band.tolist()
+            out["n_in_band"] = self.n_in_band
+        return out
+
+    def to_row(self) -> dict[str, Any]:
+        """One flat record (a sweep's CSV row): status, penalties, frequencies, changes, values."""
+        row: dict[str, Any] = {
+            **self.penalties.to_dict(),
+            "n_in_band": self.n_in_band if self.problem.band is not None else math.nan,
+            **{f"f{k + 1}_hz": f for k, f in enumerate(self.frequencies_hz)},
+            "status": self.status,
+            "success": self.success,
+            "iterations": self.stats.iterations,
+            "solve_time_s": self.stats.solve_time_s,
+            "message": self.message,
+        }
+        largest = self.largest_changes
+        for group, col in MAX_CHANGE_COLUMNS.items():
+            row[col] = largest.get(group, 0.0)
+        row.update(self.space.values(self.E))
+        return row
+
     def to_dataframe(self) -> pd.DataFrame:
         """The changes table (see :attr:`changes`)."""
         return self.changes
@@ -197,54 +328,25 @@ class OptimizationResult:
         write_text_atomic(path, buf.getvalue(), overwrite=overwrite)
         return path
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary."""
-        return {
-            "success": self.success,
-            "status": self.status,
-            "message": self.message,
-            "variant": self.variant,
-            "band_hz": list(self.band),
-            "margin_hz": self.margin,
-            "weights": {"a": self.weights[0], "b": self.weights[1]},
-            "deadband": self.deadband,
-            "objective": self.objective,
-            "vary": list(self.space.vary),
-            "mounts": list(self.space.mounts),
-            "scales": dict(self.space.scales),
-            "bounds": dict(self.space.bounds),
-            "initial_frequencies_hz": self.initial_frequencies_hz.tolist(),
-            "frequencies_hz": self.frequencies_hz.tolist(),
-            "nlp_frequencies_hz": self.nlp_frequencies_hz.tolist(),
-            "frequency_check_error_hz": self.frequency_check_error_hz,
-            "in_band": self.in_band.tolist(),
-            "n_in_band": self.n_in_band,
-            "initial_F": self.initial_F,
-            "F": self.F,
-            "S": self.S,
-            "P": self.P,
-            "E": self.E.tolist(),
-            "largest_changes": self.largest_changes,
-            "iterations": self.iterations,
-            "solve_time_s": self.solve_time_s,
-            "total_time_s": self.total_time_s,
-            "return_status": self.return_status,
-            "best_start": self.best_start,
-            "n_starts": len(self.starts),
-            "starts": _records(self.starts),
-            "changes": _records(self.changes),
-            "constraints": _records(self.constraints),
-        }
-
     def save(self, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
         """Write the final design as a problem file (same schema: analyse or optimise it again)."""
         from mountopt.io.problem_file import save_problem
 
-        lo, hi = self.band
+        band = self.problem.band
+        what = self.problem.variant + (f", band {band[0]:g}-{band[1]:g} Hz" if band else "")
         header = (
-            f"Redesign of {self.initial.name} by mountopt ({self.variant}, band {lo:g}-{hi:g} Hz): "
-            f"{self.status}\nfrequencies (Hz): "
+            f"Redesign of {self.initial.name} by mountopt ({what}): {self.status}\n"
+            "frequencies (Hz): "
             + ", ".join(f"{f:.3f}" for f in self.frequencies_hz)
             + f"\nF = {self.F:.6g}, S = {self.S:.6g}"
         )
         return save_problem(self.final, path, overwrite=overwrite, header=header)
+
+
+#: Sweep/benchmark columns of the largest change per group (m, fraction, deg).
+MAX_CHANGE_COLUMNS = {
+    "position": "max_change_position_m",
+    "stiffness": "max_change_stiffness",
+    "rates": "max_change_rates",
+    "orientation": "max_change_orientation_deg",
+}

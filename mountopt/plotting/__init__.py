@@ -6,7 +6,7 @@ inspect what was drawn.
 """
 
 from mountopt.plotting.energy import plot_energy
-from mountopt.plotting.modes import animate_mode, body_box, plot_mode, save_animation
+from mountopt.plotting.mode_shapes import animate_mode, body_box, plot_mode, save_animation
 from mountopt.plotting.pareto import plot_pareto
 from mountopt.plotting.spectrum import plot_spectrum
 

@@ -1,9 +1,10 @@
 """What defines a sweep, as plain JSON-able data.
 
-A :class:`SweepSpec` holds the problem as problem-file *text* (canonical TOML) and every
-option as numbers and strings. Workers rebuild the NLP from it (parsing the TOML with
-``tomllib``), so nothing a user supplied is ever unpickled, and a metadata file with the
-spec reproduces the sweep.
+A :class:`SweepSpec` holds the base :class:`~mountopt.optimize.problem.RedesignProblem`
+(which carries the problem-file *text* and every option, criteria included, as JSON), the
+kind, the grid and the multistart settings. Workers rebuild the NLP from it (parsing the TOML
+with ``tomllib``, importing criteria by their import paths), so nothing a user supplied is
+ever unpickled, and a metadata file with the spec reproduces the sweep.
 """
 
 from __future__ import annotations
@@ -12,19 +13,29 @@ import hashlib
 import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from mountopt.errors import DesignError, did_you_mean
-from mountopt.model.system import MountSystem
+from mountopt.model.design import GROUPS
+from mountopt.optimize.problem import RedesignProblem
 
-__all__ = ["KINDS", "SWEEP_PARAMETER", "SweepSpec", "default_grid", "problem_hash"]
+__all__ = [
+    "EPSILON_TIE_BREAK",
+    "KINDS",
+    "SWEEP_PARAMETER",
+    "SweepSpec",
+    "default_grid",
+    "problem_hash",
+]
 
 KINDS = ("weights", "epsilon", "clearance")
 #: Name of each kind's swept quantity (a column of the sweep table).
 SWEEP_PARAMETER = {"weights": "b_over_a", "epsilon": "epsilon", "clearance": "margin_hz"}
+#: The variant each kind solves.
+KIND_VARIANT = {"weights": "penalty", "epsilon": "penalty", "clearance": "clear-band"}
 #: Weight b used as a tie-break in epsilon-constraint points (minimise F, then S).
 EPSILON_TIE_BREAK = 1e-6
 
@@ -43,7 +54,7 @@ def default_grid(
     ``epsilon``: limits linearly from 0 to ``value_range[1]`` (default ``limit_max``).
     ``clearance``: margins (Hz) linearly over ``value_range`` (default 0 .. 2 Hz).
     """
-    if not isinstance(points, int) or points < 1:
+    if isinstance(points, bool) or not isinstance(points, int) or points < 1:
         raise DesignError(f"points must be a positive integer, got {points!r}")
     if kind == "weights":
         lo, hi = value_range or (1e-4, 1e2)
@@ -61,99 +72,122 @@ def default_grid(
     return [float(v) for v in grid]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SweepSpec:
     """Everything that determines a sweep's rows (timings aside)."""
 
-    problem_text: str
-    problem_name: str
-    band: tuple[float, float]
+    problem: RedesignProblem
     kind: str
     grid: tuple[float, ...]
-    vary: tuple[str, ...]
-    mounts: tuple[str, ...] | None = None
-    scales: Mapping[str, float] = field(default_factory=dict)
-    bounds: Mapping[str, float] = field(default_factory=dict)
-    starts: int = 1
-    seed: int = 0
-    a: float = 1.0
-    b: float = 0.01
-    deadband: float = 0.0
-    margin: float = 0.0
-    objective: str = "sum_squares"
     epsilon_on: str = "S"
     continuation: bool = False
+    starts: int = 1
+    seed: int = 0
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise DesignError(f"unknown sweep kind {self.kind!r}" + did_you_mean(self.kind, KINDS))
-        object.__setattr__(self, "band", tuple(float(v) for v in self.band))
         object.__setattr__(self, "grid", tuple(float(v) for v in self.grid))
-        object.__setattr__(self, "vary", tuple(self.vary))
-        if self.mounts is not None:
-            object.__setattr__(self, "mounts", tuple(self.mounts))
-        object.__setattr__(self, "scales", dict(self.scales or {}))
-        object.__setattr__(self, "bounds", dict(self.bounds or {}))
-        from mountopt.optimize.design import GROUPS
-
         if self.epsilon_on not in ("S", *GROUPS):
             raise DesignError(
                 f"epsilon limit on {self.epsilon_on!r}"
                 + did_you_mean(self.epsilon_on, ("S", *GROUPS))
             )
+        if self.problem.band is None:
+            raise DesignError("a sweep needs a band (LO, HI) in Hz")
 
     @property
     def variant(self) -> str:
-        return "clear-band" if self.kind == "clearance" else "penalty"
+        return KIND_VARIANT[self.kind]
 
     @property
     def parameter(self) -> str:
         return SWEEP_PARAMETER[self.kind]
 
     @property
+    def band(self) -> tuple[float, float]:
+        return self.problem.require_band()
+
+    @property
+    def problem_text(self) -> str:
+        from mountopt.io.problem_file import dumps_problem
+
+        return dumps_problem(self.problem.system)
+
+    @property
     def problem_sha256(self) -> str:
         return problem_hash(self.problem_text)
 
-    def system(self) -> MountSystem:
-        from mountopt.io.problem_file import loads_problem
+    def point_settings(self, index: int) -> dict[str, Any]:
+        """The swept value, the weights and margin, and the problem options of one point."""
+        value = self.grid[index]
+        p = self.problem
+        a, b = p.weights
+        margin = p.margin
+        changes: dict[str, Any] = {"variant": self.variant}
+        if self.kind == "weights":
+            b = value * a
+        elif self.kind == "epsilon":
+            a, b = 1.0, EPSILON_TIE_BREAK
+            if self.epsilon_on == "S":
+                changes["max_size"] = value
+            else:
+                changes["bounds"] = {**p.bounds, self.epsilon_on: max(value, 1e-12)}
+        else:
+            margin = value
+        changes.update(weights=(a, b), margin=margin)
+        return {"value": value, "a": a, "b": b, "margin": margin, "changes": changes}
 
-        return loads_problem(self.problem_text, f"<sweep problem {self.problem_name}>")
+    def point_problem(self, index: int) -> RedesignProblem:
+        return self.problem.replace(**self.point_settings(index)["changes"])
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["band"] = list(self.band)
-        d["grid"] = list(self.grid)
-        d["vary"] = list(self.vary)
-        d["mounts"] = None if self.mounts is None else list(self.mounts)
-        return d
+        return {
+            "problem": self.problem.to_dict(),
+            "kind": self.kind,
+            "grid": list(self.grid),
+            "epsilon_on": self.epsilon_on,
+            "continuation": self.continuation,
+            "starts": self.starts,
+            "seed": self.seed,
+        }
 
     def to_json(self) -> str:
-        return json.dumps(self.to_dict(), sort_keys=True)
+        return json.dumps(self.to_dict(), sort_keys=True, allow_nan=False)
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> SweepSpec:
-        known = {f for f in cls.__dataclass_fields__}
-        return cls(**{k: v for k, v in d.items() if k in known})
+        if not isinstance(d, Mapping) or "problem" not in d or "kind" not in d:
+            raise DesignError("not a mountopt sweep specification (no problem or kind)")
+        return cls(
+            problem=RedesignProblem.from_dict(d["problem"]),
+            kind=d["kind"],
+            grid=tuple(d.get("grid", ())),
+            epsilon_on=d.get("epsilon_on", "S"),
+            continuation=bool(d.get("continuation", False)),
+            starts=int(d.get("starts", 1)),
+            seed=int(d.get("seed", 0)),
+        )
 
     @classmethod
     def from_json(cls, text: str) -> SweepSpec:
         return cls.from_dict(json.loads(text))
 
-    def build_key(self) -> str:
-        """What the NLP build depends on (not the grid): workers cache one build per key."""
-        d = self.to_dict()
-        for k in ("grid", "starts", "seed", "a", "b", "margin", "continuation"):
-            d.pop(k)
-        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
-
     def differences(self, other: SweepSpec) -> list[str]:
         """Settings in which two specs differ (for a refused resume)."""
         a, b = self.to_dict(), other.to_dict()
+        pa, pb = a.pop("problem"), b.pop("problem")
         out = []
+        for k in sorted(set(pa) | set(pb)):
+            if pa.get(k) != pb.get(k):
+                out.append(
+                    "problem" if k == "system" else f"{k}: {pb.get(k)!r} (file) vs {pa.get(k)!r}"
+                )
         for k in sorted(a):
             if a[k] != b[k]:
-                shown = "problem" if k == "problem_text" else k
-                out.append(
-                    shown if k == "problem_text" else f"{shown}: {b[k]!r} (file) vs {a[k]!r}"
-                )
+                shown = "points" if k == "grid" and len(a[k]) != len(b[k]) else k
+                if shown == "points":
+                    out.append(f"points: {len(b[k])} (file) vs {len(a[k])}")
+                else:
+                    out.append(f"{k}: {b[k]!r} (file) vs {a[k]!r}")
         return out

@@ -28,15 +28,24 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mountopt.errors import DesignError
+from mountopt.errors import DesignError, did_you_mean
 from mountopt.model.system import MountSystem
-from mountopt.optimize.design import GROUPS
+from mountopt.model.validate import check_band
+from mountopt.optimize.problem import RedesignProblem
+from mountopt.optimize.solver import Redesign, SolverOptions, split_options
 from mountopt.studies.progress import Progress
-from mountopt.studies.spec import KINDS, SweepSpec, default_grid
+from mountopt.studies.spec import KIND_VARIANT, KINDS, SweepSpec, default_grid
 from mountopt.studies.table import RowWriter, add_pareto, columns_for, read_rows, write_table
 from mountopt.studies.worker import run_point, solve_point
 
-__all__ = ["SweepResult", "load_sweep", "metadata_path", "row_system", "sweep"]
+__all__ = ["DEFAULT_POINTS", "SweepResult", "load_sweep", "metadata_path", "row_system", "sweep"]
+
+DEFAULT_POINTS = 25
+#: Solver options a sweep passes to every point (the others are the solver's defaults).
+SWEEP_SOLVER_OPTIONS = ("starts", "seed")
+#: Starts per sweep point unless given (see the README's measurement: one start left
+#: fronts with criteria non-monotone; five found the best-of-20 answer at every point).
+DEFAULT_SWEEP_STARTS = 5
 
 
 def metadata_path(csv_path: str | os.PathLike[str]) -> Path:
@@ -58,20 +67,22 @@ def _versions() -> dict[str, str]:
 
 
 def _metadata(spec: SweepSpec) -> dict[str, Any]:
+    p = spec.problem
     return {
         "what": "mountopt sweep",
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "problem": spec.problem_name,
+        "problem": p.system.name,
         "problem_sha256": spec.problem_sha256,
         "kind": spec.kind,
         "sweep_parameter": spec.parameter,
         "variant": spec.variant,
         "band_hz": list(spec.band),
         "grid": list(spec.grid),
-        "vary": list(spec.vary),
-        "mounts": spec.mounts,
-        "scales": spec.scales,
-        "bounds": spec.bounds,
+        "vary": list(p.space.vary),
+        "mounts": list(p.space.mounts),
+        "scales": dict(p.space.scales),
+        "bounds": dict(p.bounds),
+        "criteria": [c.to_spec() for c in p.constraints],
         "seed": spec.seed,
         "starts": spec.starts,
         "versions": _versions(),
@@ -109,17 +120,11 @@ class SweepResult:
 
 def row_system(row: Mapping[str, Any] | pd.Series, spec: SweepSpec) -> MountSystem:
     """Turn a sweep row back into a :class:`MountSystem` (the start design plus its values)."""
-    from mountopt.optimize.design import DesignSpace
-
-    base = spec.system()
-    space = DesignSpace(base, vary=spec.vary, mounts=spec.mounts, scales=spec.scales or None)
-    E = np.zeros(space.size)
-    for j, p in enumerate(space.parameters):
-        value = float(row[p.label])
-        E[j] = ((value - 1.0) if p.group == "stiffness" else (value - p.initial)) / p.scale
+    space = spec.problem.space
+    base = spec.problem.system
     point = int(row["point"])
     return space.system_at(
-        E,
+        space.changes_from_values(row),
         name=f"{base.name}_{spec.kind}_{point}",
         title=f"{base.title} - {spec.kind} sweep point {point}",
     )
@@ -138,46 +143,37 @@ def load_sweep(csv_path: str | os.PathLike[str]) -> SweepResult:
     return SweepResult(read_rows(path), spec, path)
 
 
-def _epsilon_max(
-    system: MountSystem, band: tuple[float, float], common: Mapping[str, Any], epsilon_on: str
-) -> float:
-    """Upper end of an epsilon grid: 1.25 x the change that clears the band (or the best F)."""
-    from mountopt.optimize.solve import Redesign
+def _epsilon_range(
+    base: RedesignProblem, epsilon_on: str, starts: int, seed: int
+) -> tuple[float, float]:
+    """Default epsilon grid: from the smallest change that meets the criteria (0 without
+    criteria) to 1.25 x the smallest change that also clears the band."""
 
-    redesign = Redesign(
-        system,
-        "clear-band",
-        vary=common["vary"],
-        mounts=common["mounts"],
-        scales=common["scales"],
-        bounds=common["bounds"],
-    )
-    r = redesign.solve(band, starts=common["starts"], seed=common["seed"], raise_on_failure=False)
-    if epsilon_on == "S":
-        base = float(np.sum(np.asarray(r.E) ** 2)) if common["deadband"] == 0 else r.S
-    else:
-        base = r.largest_changes.get(epsilon_on, 0.0)
-    return 1.25 * base if base > 0 else 1.0
+    def measure(r: Any) -> float:
+        if epsilon_on == "S":
+            return float(np.sum(np.asarray(r.E) ** 2)) if base.deadband == 0 else r.S
+        return r.largest_changes.get(epsilon_on, 0.0)
+
+    solve = {"starts": starts, "seed": seed, "raise_on_failure": False}
+    lo = 0.0
+    if base.constraints:
+        # a = 0, b = 1: the least change that meets the criteria, the band ignored
+        least = Redesign(base.replace(variant="penalty", weights=(0.0, 1.0), max_size=None))
+        r = least.solve(**solve)
+        lo = measure(r) if r.success else 0.0
+    cleared = Redesign(base.replace(variant="clear-band", max_size=None)).solve(**solve)
+    hi = measure(cleared)
+    return lo, (1.25 * hi if hi > lo else max(1.0, 1.25 * lo))
 
 
 def sweep(
-    system: MountSystem,
-    band: Sequence[float],
+    system: MountSystem | RedesignProblem,
+    band: Sequence[float] | None = None,
     kind: str = "weights",
     *,
-    points: int = 25,
+    points: int | None = None,
     grid: Sequence[float] | None = None,
     value_range: Sequence[float] | None = None,
-    vary: Sequence[str] = GROUPS,
-    mounts: Sequence[str] | None = None,
-    scales: Mapping[str, float] | None = None,
-    bounds: Mapping[str, float] | None = None,
-    starts: int = 1,
-    seed: int = 0,
-    weights: Sequence[float] = (1.0, 0.01),
-    deadband: float = 0.0,
-    margin: float = 0.0,
-    objective: str = "sum_squares",
     epsilon_on: str = "S",
     continuation: bool = False,
     out: str | os.PathLike[str] | None = None,
@@ -186,13 +182,15 @@ def sweep(
     jobs: int | None = 1,
     executor: cf.Executor | None = None,
     progress: bool | None = None,
+    **options: Any,
 ) -> SweepResult:
     """Run a trade-off sweep; one row per grid point.
 
     Parameters
     ----------
     system, band
-        Start design and undesirable band (Hz).
+        Start design (or a :class:`~mountopt.optimize.problem.RedesignProblem`) and the
+        undesirable band (Hz).
     kind : {"weights", "epsilon", "clearance"}
         ``weights``: the paper's penalty with ``b/a`` over a log-spaced grid (``a`` fixed).
         ``epsilon``: minimise ``F`` subject to ``S <= eps`` (``epsilon_on="S"``) or to
@@ -200,9 +198,10 @@ def sweep(
         1.25 x the change that clears the band. ``clearance``: the smallest change that
         clears the band with a margin, over margins (Hz, default 0-2).
     points, grid, value_range
-        Grid size, an explicit grid, or the range of the default grid.
-    vary, mounts, scales, bounds, starts, seed, weights, deadband, margin, objective
-        As in :func:`mountopt.optimize.optimize`; every point uses ``starts`` starts.
+        Grid size (default 25, or on ``resume`` the sweep's own), an explicit grid, or the
+        range of the default grid.
+    epsilon_on : str
+        What an epsilon sweep limits: ``"S"`` or a group name.
     continuation : bool
         Start each point from the previous point's design (serial only). Off by default:
         independent cold starts measured better (see the benchmark).
@@ -217,29 +216,35 @@ def sweep(
         Run points on this executor instead (e.g. ``dask.distributed.Client.get_executor()``).
     progress : bool, optional
         Progress bar on stderr (default: only when stderr is a terminal).
+    **options
+        Redesign options as in :func:`mountopt.optimize.optimize` (``vary``, ``mounts``,
+        ``scales``, ``bounds``, ``weights``, ``deadband``, ``margin``, ``objective``,
+        ``constraints``, ...), and ``starts`` (default :data:`DEFAULT_SWEEP_STARTS`) and
+        ``seed`` of every point's multistart.
     """
-    from mountopt.io.problem_file import dumps_problem
-    from mountopt.optimize.solve import check_band
-
-    band = check_band(band)
     if kind not in KINDS:
-        from mountopt.errors import did_you_mean
-
         raise DesignError(f"unknown sweep kind {kind!r}" + did_you_mean(kind, KINDS))
+    problem_kw, solver_kw = split_options(options)
+    extra = sorted(set(solver_kw) - set(SWEEP_SOLVER_OPTIONS))
+    if extra:
+        raise DesignError(f"sweep: {extra[0]!r} is not a sweep option (starts and seed are)")
+    solver = SolverOptions(**{"starts": DEFAULT_SWEEP_STARTS, **solver_kw})
+    if band is not None:
+        problem_kw["band"] = check_band(band)
+    problem_kw["variant"] = KIND_VARIANT[kind]
+    if isinstance(system, RedesignProblem):
+        base = system.replace(**problem_kw)
+    else:
+        base = RedesignProblem(system, **problem_kw)
+    base.require_band()
     if continuation and (executor is not None or (jobs or os.cpu_count() or 1) > 1):
         raise DesignError("continuation runs the points in order: use jobs=1 and no executor")
-    if jobs is not None and (not isinstance(jobs, int) or jobs < 1):
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise DesignError(f"jobs must be a positive integer, got {jobs!r}")
-    a, b = (float(w) for w in weights)
-    common = {
-        "vary": tuple(vary),
-        "mounts": mounts,
-        "scales": scales,
-        "bounds": bounds,
-        "starts": starts,
-        "seed": seed,
-        "deadband": deadband,
-    }
+    if points is not None and (
+        isinstance(points, bool) or not isinstance(points, int) or points < 1
+    ):
+        raise DesignError(f"points must be a positive integer, got {points!r}")
     out_path = Path(out) if out is not None else None
     meta_file = metadata_path(out_path) if out_path else None
     existing_spec = None
@@ -251,38 +256,32 @@ def sweep(
         if resume and meta_file.exists():
             existing_spec = SweepSpec.from_dict(json.loads(meta_file.read_text())["spec"])
 
-    text = dumps_problem(system)
-    if grid is None and kind == "epsilon" and value_range is None and existing_spec is not None:
+    automatic_epsilon = grid is None and kind == "epsilon" and value_range is None
+    if automatic_epsilon and existing_spec is not None and existing_spec.kind == kind:
+        if points is not None and points != len(existing_spec.grid):
+            raise DesignError(
+                f"{meta_file}: cannot resume with {points} points: the sweep has "
+                f"{len(existing_spec.grid)} (--force starts over)"
+            )
         grid = existing_spec.grid  # the automatic epsilon grid the sweep started with
     if grid is None:
-        eps_max = None
-        if kind == "epsilon" and value_range is None:
-            eps_max = _epsilon_max(system, band, common, epsilon_on)
-        grid = default_grid(kind, points, value_range, eps_max)
+        n = DEFAULT_POINTS if points is None else points
+        if automatic_epsilon:
+            value_range = _epsilon_range(base, epsilon_on, solver.starts, solver.seed)
+        grid = default_grid(kind, n, value_range)
     spec = SweepSpec(
-        problem_text=text,
-        problem_name=system.name,
-        band=band,
+        problem=base,
         kind=kind,
         grid=tuple(grid),
-        vary=tuple(vary),
-        mounts=None if mounts is None else tuple(mounts),
-        scales=dict(scales or {}),
-        bounds=dict(bounds or {}),
-        starts=int(starts),
-        seed=int(seed),
-        a=a,
-        b=b,
-        deadband=float(deadband),
-        margin=float(margin),
-        objective=objective,
         epsilon_on=epsilon_on,
         continuation=bool(continuation),
+        starts=int(solver.starts),
+        seed=int(solver.seed),
     )
     # validate every option before any file is touched, by building once here
-    from mountopt.studies.worker import _redesign
+    from mountopt.studies.worker import cached_redesign
 
-    space = _redesign(spec).space
+    space = cached_redesign(spec.point_problem(0)).space
     columns = columns_for(space)
 
     done: set[int] = set()
@@ -318,7 +317,7 @@ def sweep(
         # a resumed continuation carries on from the last completed point, as if never cut
         table = read_rows(out_path)
         last = table[table["point"] == todo[0] - 1].iloc[0]
-        previous = space.changes_of(row_system(last, spec))
+        previous = space.changes_from_values(last)
     try:
         for row in _run(spec, todo, jobs, executor, previous):
             rows.append(row)

@@ -12,7 +12,8 @@ Columns (in this order):
 ``F``, ``S``, ``P``           band penalty, size of change, ``a F + b S`` (checked with eigh)
 ``n_in_band``                 frequencies strictly inside the band
 ``f1_hz`` .. ``f6_hz``        natural frequencies of the final design, ascending
-``max_change_position_m``, ``max_change_stiffness``, ``max_change_orientation_deg``
+``max_change_position_m``, ``max_change_stiffness``, ``max_change_rates``,
+``max_change_orientation_deg``
                               largest |change| per free group (m, fraction, deg)
 ``status``, ``success``       solver status (see :mod:`mountopt.optimize.status`)
 ``iterations``, ``solve_time_s``
@@ -21,8 +22,8 @@ Columns (in this order):
                               sweeps: in (-margin, S)); empty until the sweep completes
 ``<mount>.position.x`` ...    the final value of every design parameter:
                               ``<mount>.position.{x,y,z}`` (m), ``<mount>.stiffness.factor``
-                              (rates / original rates), ``<mount>.orientation.theta_{x,y,z}``
-                              (deg)
+                              and ``<mount>.rates.<axis>`` (rates / original rates),
+                              ``<mount>.orientation.theta_{x,y,z}`` (deg)
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from mountopt.optimize.result import MAX_CHANGE_COLUMNS
 
 __all__ = ["BASE_COLUMNS", "columns_for", "parameter_columns", "pareto_mask", "result_row"]
 
@@ -53,9 +56,7 @@ BASE_COLUMNS = [
     "P",
     "n_in_band",
     *FREQ_COLUMNS,
-    "max_change_position_m",
-    "max_change_stiffness",
-    "max_change_orientation_deg",
+    *MAX_CHANGE_COLUMNS.values(),
     "status",
     "success",
     "iterations",
@@ -63,11 +64,6 @@ BASE_COLUMNS = [
     "message",
     "pareto",
 ]
-_MAX_CHANGE = {
-    "position": "max_change_position_m",
-    "stiffness": "max_change_stiffness",
-    "orientation": "max_change_orientation_deg",
-}
 
 
 def parameter_columns(space: Any) -> list[str]:
@@ -79,18 +75,9 @@ def columns_for(space: Any) -> list[str]:
     return BASE_COLUMNS + parameter_columns(space)
 
 
-def parameter_values(space: Any, E: np.ndarray) -> dict[str, float]:
-    """Final absolute values: positions (m), stiffness factor, angles (deg)."""
-    out = {}
-    for j, p in enumerate(space.parameters):
-        change = float(E[j]) * p.scale
-        out[p.label] = (1.0 + change) if p.group == "stiffness" else p.initial + change
-    return out
-
-
 def result_row(spec: Any, index: int, settings: Mapping[str, Any], result: Any) -> dict[str, Any]:
-    """A sweep row from an :class:`~mountopt.optimize.result.OptimizationResult`."""
-    row: dict[str, Any] = {
+    """A sweep row: the point and its settings, then the result's own row."""
+    return {
         "point": index,
         "kind": spec.kind,
         "b_over_a": settings["b"] / settings["a"] if spec.kind == "weights" else math.nan,
@@ -98,22 +85,9 @@ def result_row(spec: Any, index: int, settings: Mapping[str, Any], result: Any) 
         "margin_hz": settings["margin"],
         "a": settings["a"],
         "b": settings["b"],
-        "F": result.F,
-        "S": result.S,
-        "P": result.P,
-        "n_in_band": result.n_in_band,
-        **{c: f for c, f in zip(FREQ_COLUMNS, result.frequencies_hz, strict=True)},
-        "status": result.status,
-        "success": result.success,
-        "iterations": result.iterations,
-        "solve_time_s": result.solve_time_s,
-        "message": result.message,
+        **result.to_row(),
         "pareto": None,
     }
-    for group, col in _MAX_CHANGE.items():
-        row[col] = result.largest_changes.get(group, 0.0)
-    row.update(parameter_values(result.space, result.E))
-    return row
 
 
 #: Differences below this fraction of an objective's range count as ties: two solves of

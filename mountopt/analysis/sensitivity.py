@@ -16,21 +16,23 @@ import numpy as np
 import pandas as pd
 
 from mountopt.errors import MountoptWarning
+from mountopt.model.design import DEFAULT_VARY, GROUPS, DesignSpace
+from mountopt.model.eigen import hz, whiten, whitening
 from mountopt.model.system import MountSystem
-from mountopt.optimize.design import GROUPS, DesignSpace
 
 __all__ = ["SENSITIVITY_UNITS", "frequency_sensitivities"]
 
 SENSITIVITY_UNITS = {
     "position": "Hz/m",
     "stiffness": "Hz per unit rate factor (1.0 = +100 %)",
+    "rates": "Hz per unit rate factor (1.0 = +100 %)",
     "orientation": "Hz/deg",
 }
 
 
 def frequency_sensitivities(
     system: MountSystem,
-    vary: Sequence[str] = GROUPS,
+    vary: Sequence[str] = DEFAULT_VARY,
     mounts: Sequence[str] | None = None,
 ) -> pd.DataFrame:
     """``d f_i / d p_j`` for every design parameter ``p_j`` at the design ``system``.
@@ -52,11 +54,10 @@ def frequency_sensitivities(
     unit_scales = {g: 1.0 for g in GROUPS}
     space = DesignSpace(system, vary=tuple(vary), mounts=mounts, scales=unit_scales)
     E = ca.SX.sym("p", space.size)
-    Linv = np.linalg.inv(np.linalg.cholesky(system.mass_matrix()))
-    A = ca.DM(Linv) @ space.stiffness_matrix(E) @ ca.DM(Linv).T
+    linv = whitening(system.mass_matrix())
+    A = whiten(space.stiffness_matrix(E), linv)
     jac = ca.Function("dA", [E], [ca.jacobian(ca.vec(A), E)])
-    a0 = Linv @ system.stiffness_matrix() @ Linv.T
-    lam, v = np.linalg.eigh(0.5 * (a0 + a0.T))
+    lam, v = np.linalg.eigh(whiten(system.stiffness_matrix(), linv))
     gaps = np.diff(lam) / max(float(lam.max()), 1e-300)
     if np.any(gaps < 1e-8):
         warnings.warn(
@@ -70,8 +71,7 @@ def frequency_sensitivities(
     for j in range(n):
         dAj = dA[:, j].reshape(6, 6, order="F")
         dlam[j] = np.einsum("ki,kl,li->i", v, dAj, v)
-    f = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * math.pi)
-    df = dlam / (8.0 * math.pi**2 * f)
+    df = dlam / (8.0 * math.pi**2 * hz(lam))
     index = pd.MultiIndex.from_tuples(
         [(p.mount, p.group, p.name) for p in space.parameters],
         names=["mount", "group", "parameter"],

@@ -1,0 +1,249 @@
+"""The command line's redesign options: one flag per field of the problem, parsed in one place.
+
+``optimize`` and ``sweep`` share :func:`add_problem_arguments`; :func:`problem_options` turns
+the parsed flags into :class:`~mountopt.optimize.problem.RedesignProblem` keywords (the
+criteria included), so a new option is a field there plus its flag here.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from mountopt.errors import DesignError
+
+__all__ = [
+    "add_criteria_arguments",
+    "add_problem_arguments",
+    "parse_pairs",
+    "problem_options",
+]
+
+
+def parse_pairs(pairs: list[str] | None, option: str) -> dict[str, float] | None:
+    """Parse ``NAME=VALUE`` pairs (``--scale orientation=5``)."""
+    if not pairs:
+        return None
+    out: dict[str, float] = {}
+    for item in pairs:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise DesignError(
+                f"{option} expects NAME=VALUE pairs (e.g. orientation=5), got {item!r}"
+            )
+        name = name.strip()
+        if name in out:
+            raise DesignError(f"{option}: {name} is given twice")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise DesignError(f"{option} {name}: expected a number, got {value!r}") from None
+    return out
+
+
+def add_problem_arguments(p: argparse.ArgumentParser, *, variant: bool = True) -> None:
+    """Options shared by ``optimize`` and ``sweep``: band, design space, weights, starts."""
+    p.add_argument("problem", help="problem file path or shipped problem name")
+    p.add_argument(
+        "--band",
+        nargs=2,
+        type=float,
+        required=True,
+        metavar=("LO", "HI"),
+        help="undesirable band in Hz, e.g. 9 13.5",
+    )
+    if variant:
+        p.add_argument(
+            "--variant",
+            default="penalty",
+            help="penalty (the paper's a F + b S) or clear-band "
+            "(smallest change with every frequency outside the band); default penalty",
+        )
+    p.add_argument(
+        "--vary",
+        nargs="+",
+        default=None,
+        metavar="GROUP",
+        help="groups that may change: position stiffness rates orientation "
+        "(default position stiffness orientation; rates = three factors per mount)",
+    )
+    p.add_argument(
+        "--mounts", nargs="+", metavar="NAME", help="mounts that may change (default all)"
+    )
+    p.add_argument(
+        "--fix",
+        nargs="+",
+        metavar="MOUNT.PARAM",
+        help="hold coordinates at their start values: 1.x 3.theta_z 2.lateral, "
+        "a mount's group (2.orientation) or a whole mount (2)",
+    )
+    p.add_argument(
+        "--link-rates",
+        nargs="+",
+        metavar="AXIS=AXIS",
+        help="rates group: axes sharing one factor, e.g. lateral=fore_aft (a round bush)",
+    )
+    p.add_argument(
+        "--deadband",
+        type=float,
+        default=0.0,
+        metavar="A",
+        help="dead band A of the size-of-change penalty, normalised units (default 0)",
+    )
+    p.add_argument(
+        "--scale",
+        nargs="+",
+        metavar="GROUP=VALUE",
+        help="scale of one unit of change: position=0.01 (m) stiffness=0.1 rates=0.1 "
+        "orientation=10 (deg)",
+    )
+    p.add_argument(
+        "--bound",
+        nargs="+",
+        metavar="GROUP=VALUE",
+        help="hard limit on |change| per group, e.g. position=0.02 orientation=30",
+    )
+    p.add_argument(
+        "--margin",
+        type=float,
+        default=0.0,
+        metavar="HZ",
+        help="clear-band: Hz to keep clear on both sides of the band (default 0)",
+    )
+    p.add_argument(
+        "--objective",
+        default="sum_squares",
+        help="clear-band's measure of change: sum_squares (default) or size_penalty",
+    )
+    p.add_argument(
+        "--weights",
+        nargs=2,
+        type=float,
+        default=None,
+        metavar=("A", "B"),
+        help="penalty weights a (band) and b (size of change); default 1 0.01 "
+        "(weights sweeps keep a and vary b = ratio * a)",
+    )
+    p.add_argument(
+        "--starts",
+        type=int,
+        default=None,
+        metavar="N",
+        help="multistart: the original design, then N-1 seeded random starts "
+        "(default 1 for optimize, 5 per point for sweep)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
+    add_criteria_arguments(p)
+
+
+def add_criteria_arguments(p: argparse.ArgumentParser) -> None:
+    """Design criteria beyond the paper (:mod:`mountopt.criteria`)."""
+    c = p.add_argument_group("design criteria (smooth constraints, checked on the final design)")
+    c.add_argument(
+        "--min-energy-share",
+        type=float,
+        metavar="PCT",
+        help="every mode keeps at least PCT %% of its kinetic energy in its own DOF",
+    )
+    c.add_argument(
+        "--robust-stiffness",
+        type=float,
+        metavar="PCT",
+        help="stay clear of the band for every stiffness factor within +-PCT %% on "
+        "every mount (all corners of the tolerance box and everything between)",
+    )
+    c.add_argument(
+        "--robust-method",
+        default="interval",
+        help="interval (exact, default) or corners (one eigenproblem per corner)",
+    )
+    c.add_argument(
+        "--window",
+        nargs="+",
+        metavar="DOF=LO:HI",
+        help="the mode dominated by DOF lies in LO..HI Hz, e.g. z=7:8.5 rx=14:20",
+    )
+    c.add_argument(
+        "--min-separation",
+        type=float,
+        metavar="HZ",
+        help="adjacent natural frequencies at least HZ apart",
+    )
+    c.add_argument(
+        "--max-deflection",
+        nargs="+",
+        metavar="KEY=VALUE",
+        help="static deflection limits under gravity and the problem's load cases: "
+        "x/y/z (m) and rx/ry/rz (deg) at the C.G., compression/lateral/fore_aft (m) "
+        "at every mount",
+    )
+    c.add_argument(
+        "--roll-axis-angle",
+        type=float,
+        metavar="DEG",
+        help="elastic roll axis within DEG of the torque roll axis (needs crank_axis)",
+    )
+
+
+def _windows(items: list[str]) -> dict[str, tuple[float, float]]:
+    windows: dict[str, tuple[float, float]] = {}
+    for item in items:
+        dof, sep, rng = item.partition("=")
+        lo, sep2, hi = rng.partition(":")
+        if not sep or not sep2:
+            raise DesignError(f"--window expects DOF=LO:HI (e.g. z=7:8.5), got {item!r}")
+        dof = dof.strip()
+        if dof in windows:
+            raise DesignError(f"--window: {dof} is given twice")
+        try:
+            windows[dof] = (float(lo), float(hi))
+        except ValueError:
+            raise DesignError(f"--window {dof}: LO and HI must be numbers, got {rng!r}") from None
+    return windows
+
+
+def criteria_from_args(args: argparse.Namespace) -> list[Any]:
+    """The design-criteria constraints the options ask for."""
+    from mountopt import criteria
+
+    out: list[Any] = []
+    if args.min_energy_share is not None:
+        out.append(criteria.MinEnergyShare(args.min_energy_share))
+    if args.robust_stiffness is not None:
+        out.append(criteria.RobustClearance(args.robust_stiffness / 100.0, args.robust_method))
+    if args.window:
+        out.append(criteria.FrequencyWindows(_windows(args.window)))
+    if args.min_separation is not None:
+        out.append(criteria.MinSeparation(args.min_separation))
+    if args.max_deflection:
+        out.append(
+            criteria.StaticDeflectionLimits(parse_pairs(args.max_deflection, "--max-deflection"))
+        )
+    if args.roll_axis_angle is not None:
+        out.append(criteria.RollAxisAlignment(args.roll_axis_angle))
+    return out
+
+
+def problem_options(args: argparse.Namespace) -> dict[str, Any]:
+    """:class:`~mountopt.optimize.problem.RedesignProblem` keywords from the parsed flags."""
+    from mountopt.model.validate import check_band
+
+    out: dict[str, Any] = {
+        "band": check_band(args.band),
+        "mounts": args.mounts,
+        "deadband": args.deadband,
+        "scales": parse_pairs(args.scale, "--scale") or {},
+        "bounds": parse_pairs(args.bound, "--bound") or {},
+        "fix": tuple(args.fix or ()),
+        "link_rates": tuple(args.link_rates or ()),
+        "margin": args.margin,
+        "objective": args.objective,
+        "constraints": tuple(criteria_from_args(args)),
+    }
+    if args.vary is not None:
+        out["vary"] = tuple(args.vary)
+    if getattr(args, "variant", None) is not None:
+        out["variant"] = args.variant
+    if args.weights is not None:
+        out["weights"] = tuple(args.weights)
+    return out

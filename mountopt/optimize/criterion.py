@@ -1,0 +1,263 @@
+"""The criterion contract, and the two criteria every variant builds on (band, size limit).
+
+A criterion is a design requirement with two faces:
+
+* ``build(ctx)``: smooth NLP rows ``(expression, lower, upper)`` of the design changes and
+  the lifted variables (eigenpairs, static or forced responses), with exact derivatives;
+* ``rows(design, values)``: the same requirement evaluated on the final design with plain
+  numpy/scipy (:class:`~mountopt.optimize.check.CheckedDesign`), one report row per item;
+  ``check`` and ``report`` come from these rows, so what is checked is what is reported.
+
+Besides, a criterion may set NLP parameters from each start design (``start_parameters``,
+e.g. which lifted mode is the bounce mode), may need the band (``requires_band``: dropped
+from the penalty solve that finds the lowest band penalty of an infeasible clear-band
+problem), and serialises to an import path plus JSON parameters (``to_spec``), which is how
+sweep workers and Dask get it: never by pickle.
+
+A new criterion in a few lines (the third-lowest frequency at least 7.6 Hz)::
+
+    class ModeAtLeast(Criterion):
+        name = "mode_at_least"
+
+        def __init__(self, mode: int, hz: float) -> None:
+            self.mode, self.hz = int(mode), float(hz)
+
+        def to_params(self):
+            return {"mode": self.mode, "hz": self.hz}
+
+        def build(self, ctx):
+            yield ctx.mode_frequencies()[self.mode - 1], self.hz, math.inf
+
+        def rows(self, design, values):
+            f = design.frequencies_hz[self.mode - 1]
+            return [row("mode frequency (Hz)", f"mode {self.mode}", f, f">= {self.hz:g}",
+                        f >= self.hz * (1 - 1e-6))]
+"""
+
+from __future__ import annotations
+
+import abc
+import importlib
+import json
+import math
+from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from mountopt.errors import ArgumentTypeError, DesignError
+from mountopt.optimize.check import CheckedDesign
+from mountopt.optimize.parameters import F_HI, F_LO, MARGIN, SIZE_LIMIT, ParameterValues
+from mountopt.optimize.penalties import size_penalty
+
+if TYPE_CHECKING:  # only for annotations: nlp imports this module
+    from mountopt.optimize.nlp import NLPContext, StartPoint
+
+__all__ = [
+    "CHECK_ATOL",
+    "CHECK_RTOL",
+    "CLEARANCE_GUARD_HZ",
+    "BandClearance",
+    "Criterion",
+    "Row",
+    "SizeLimit",
+    "as_criteria",
+    "clearance_edges",
+    "criterion_from_spec",
+    "row",
+]
+
+Row = tuple[Any, float, float]
+#: clear-band keeps frequencies this far (Hz) beyond ``band +- margin``, so that the
+#: independent eigh check of the final design holds strictly, not just to IPOPT's tolerance.
+CLEARANCE_GUARD_HZ = 1e-3
+#: Slack allowed when a limit is checked on the final design: IPOPT's feasibility
+#: tolerance is 1e-8 (absolute, per constraint); these are ten times that, and far below
+#: anything of engineering meaning (S = 1e-7 is a change of 3e-4 scale units).
+CHECK_RTOL = 1e-7
+CHECK_ATOL = 1e-7
+
+
+def row(criterion: str, item: str, value: float, limit: str, ok: bool) -> dict[str, Any]:
+    """One report row: ``{"criterion", "item", "value", "limit", "ok"}``."""
+    return {
+        "criterion": criterion,
+        "item": item,
+        "value": float(value),
+        "limit": limit,
+        "ok": bool(ok),
+    }
+
+
+class Criterion(abc.ABC):
+    """Base class of every design criterion (see the module docs for the contract)."""
+
+    #: Short name (a column of the report, the CLI's vocabulary).
+    name: ClassVar[str] = "criterion"
+    #: Needs the band (see the module docs).
+    requires_band: ClassVar[bool] = False
+
+    @abc.abstractmethod
+    def build(self, ctx: NLPContext) -> Iterable[Row]:
+        """NLP rows ``(expression, lower, upper)``; ``ctx`` gives symbols and lifted blocks."""
+
+    @abc.abstractmethod
+    def rows(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        """The criterion on a final design with numpy/scipy, one :func:`row` per item."""
+
+    @abc.abstractmethod
+    def to_params(self) -> dict[str, Any]:
+        """JSON-ready constructor arguments: ``type(self)(**self.to_params())`` rebuilds it."""
+
+    def start_parameters(self, start: StartPoint) -> Mapping[Any, Any]:
+        """NLP parameter values set from each start design (default: none)."""
+        return {}
+
+    # --- derived: checks and reports come from the same rows -----------------------------
+    def check(self, design: CheckedDesign, values: ParameterValues) -> str | None:
+        """What fails on the final design, one line, or None."""
+        bad = [
+            f"{r['criterion']} {r['item']}: {r['value']:.6g} not {r['limit']}"
+            for r in self.rows(design, values)
+            if not r["ok"]
+        ]
+        return "; ".join(bad) if bad else None
+
+    def report(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        return self.rows(design, values)
+
+    # --- identity and serialisation ------------------------------------------------------
+    @classmethod
+    def from_params(cls, params: Mapping[str, Any]) -> Criterion:
+        return cls(**dict(params))
+
+    @property
+    def import_path(self) -> str:
+        return f"{type(self).__module__}:{type(self).__qualname__}"
+
+    def to_spec(self) -> dict[str, Any]:
+        """``{"class": "module:Class", "params": {...}}``, JSON only."""
+        params = self.to_params()
+        try:
+            json.dumps(params, allow_nan=False)
+        except (TypeError, ValueError) as exc:
+            raise DesignError(f"{self.import_path}.to_params() is not plain JSON: {exc}") from None
+        return {"class": self.import_path, "params": params}
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and other.to_spec() == self.to_spec()  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash(json.dumps(self.to_spec(), sort_keys=True))
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.to_params().items())
+        return f"{type(self).__name__}({args})"
+
+
+def criterion_from_spec(spec: Mapping[str, Any]) -> Criterion:
+    """Rebuild a criterion from :meth:`Criterion.to_spec` by importing its class."""
+    try:
+        path, params = spec["class"], spec.get("params", {})
+        module_name, _, qualname = str(path).partition(":")
+        obj: Any = importlib.import_module(module_name)
+        for part in qualname.split("."):
+            obj = getattr(obj, part)
+    except (KeyError, TypeError, ImportError, AttributeError, ValueError) as exc:
+        raise DesignError(
+            f"cannot load criterion {dict(spec).get('class')!r}: {exc} "
+            "(the module must be importable where the solve runs)"
+        ) from None
+    if not (isinstance(obj, type) and issubclass(obj, Criterion)):
+        raise DesignError(f"{path!r} is not a mountopt.criteria.Criterion subclass")
+    return obj.from_params(params)
+
+
+def as_criteria(values: Any) -> tuple[Criterion, ...]:
+    """Validate a sequence of criteria (``constraints=``)."""
+    if values is None:
+        return ()
+    if isinstance(values, Criterion):
+        values = (values,)
+    if isinstance(values, str | bytes | Mapping) or not isinstance(values, Iterable):
+        raise ArgumentTypeError(
+            f"constraints: expected a list of mountopt.criteria objects, got {values!r}"
+        )
+    out = tuple(values)
+    for c in out:
+        if not isinstance(c, Criterion):
+            raise ArgumentTypeError(
+                f"constraints: expected mountopt.criteria objects (Criterion subclasses), got {c!r}"
+            )
+    return out
+
+
+def clearance_edges(ctx: NLPContext) -> tuple[Any, Any]:
+    """Scaled eigenvalues of the clearance edges: band -+ margin -+ the guard."""
+    import casadi as ca
+
+    lo, hi, margin = ctx.parameter(F_LO), ctx.parameter(F_HI), ctx.parameter(MARGIN)
+    mu_lo = ctx.mu_of(ca.fmax(lo - margin - CLEARANCE_GUARD_HZ, 0.0))
+    mu_hi = ctx.mu_of(hi + margin + CLEARANCE_GUARD_HZ)
+    return mu_lo, mu_hi
+
+
+class BandClearance(Criterion):
+    """Every frequency outside ``[lo - margin, hi + margin]`` (the clear-band variant).
+
+    Smooth form, per eigenvalue: ``(mu_i - mu_lo)(mu_i - mu_hi) >= 0``.
+    """
+
+    name = "band_clearance"
+    requires_band = True
+
+    def to_params(self) -> dict[str, Any]:
+        return {}
+
+    def build(self, ctx: NLPContext) -> Iterable[Row]:
+        mu_lo, mu_hi = clearance_edges(ctx)
+        mu = ctx.main.mu
+        for i in range(6):
+            yield (mu[i] - mu_lo) * (mu[i] - mu_hi), 0.0, math.inf
+
+    def rows(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        lo = float(values[F_LO]) - float(values[MARGIN])
+        hi = float(values[F_HI]) + float(values[MARGIN])
+        f = design.frequencies_hz
+        inside = np.flatnonzero((f > lo) & (f < hi))
+        limit = f"outside {lo:g} .. {hi:g}"
+        if inside.size:
+            item = "inside: " + ", ".join(f"mode {k + 1} {f[k]:.3f} Hz" for k in inside)
+            return [row("band clearance (Hz)", item, f[inside[0]], limit, False)]
+        gap = np.minimum(np.abs(f - lo), np.abs(f - hi))  # distance to the nearer edge
+        k = int(np.argmin(gap))
+        side = "below" if f[k] <= lo else "above"
+        item = f"nearest: mode {k + 1}, {gap[k]:.3g} Hz {side} the band"
+        return [row("band clearance (Hz)", item, f[k], limit, True)]
+
+
+class SizeLimit(Criterion):
+    """Size of change ``S(E) <= max_size`` (the problem's ``max_size``; epsilon sweeps)."""
+
+    name = "size_limit"
+
+    def to_params(self) -> dict[str, Any]:
+        return {}
+
+    def build(self, ctx: NLPContext) -> Iterable[Row]:
+        yield ctx.parameter(SIZE_LIMIT) - ctx.size, 0.0, math.inf
+
+    def rows(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        from mountopt.optimize.parameters import DEADBAND
+
+        limit = float(values[SIZE_LIMIT])
+        s = float(size_penalty(design.E, float(values[DEADBAND])))
+        return [
+            row(
+                "size of change S",
+                "S",
+                s,
+                f"<= {limit:g}",
+                s <= limit * (1 + CHECK_RTOL) + CHECK_ATOL,
+            )
+        ]

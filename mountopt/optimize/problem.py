@@ -1,0 +1,293 @@
+"""What a redesign solves: one option set, one default each, validated in one place.
+
+:class:`RedesignProblem` holds the start design, the variant, the band, the design space
+(groups, mounts, scales, bounds, fixed coordinates), the weights, dead band, margin, size
+limit and the criteria. It is immutable, serialises to and from JSON (sweep workers, sweep
+metadata and ``pick`` use that one form; the system travels as problem-file text, the
+criteria as import path plus JSON parameters), and splits itself into
+
+* the *structure* (what the NLP build depends on: :meth:`RedesignProblem.structure_key`) and
+* the *data* (NLP parameter values and variable bounds, set per solve).
+
+Adding an option is one field here (with its check in ``__post_init__``) plus its CLI flag.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from mountopt.errors import ArgumentTypeError, DesignError, did_you_mean
+from mountopt.model.design import DEFAULT_VARY, DesignSpace
+from mountopt.model.system import MountSystem
+from mountopt.model.validate import check_band, nonnegative
+from mountopt.optimize.criterion import (
+    BandClearance,
+    Criterion,
+    SizeLimit,
+    as_criteria,
+    criterion_from_spec,
+)
+from mountopt.optimize.parameters import (
+    DEADBAND,
+    F_HI,
+    F_LO,
+    MARGIN,
+    SIZE_LIMIT,
+    WEIGHT_A,
+    WEIGHT_B,
+    ParameterValues,
+)
+
+__all__ = ["DEFAULT_WEIGHTS", "OBJECTIVES", "VARIANTS", "RedesignProblem"]
+
+VARIANTS = ("penalty", "clear-band")
+OBJECTIVES = ("sum_squares", "size_penalty")
+#: The paper's weights a and b (see :data:`mountopt.optimize.parameters.WEIGHT_B`).
+DEFAULT_WEIGHTS = (float(WEIGHT_A.default), float(WEIGHT_B.default))
+
+
+def _choice(name: str, value: Any, choices: Sequence[str]) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise DesignError(f"unknown {name} {value!r}" + did_you_mean(str(value), choices))
+    return value
+
+
+def _tuple_of_names(value: Any) -> tuple[str, ...] | None:
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return (value,)
+    try:
+        return tuple(value)
+    except TypeError:
+        raise DesignError(f"expected a list of names, got {value!r}") from None
+
+
+@dataclass(frozen=True, eq=False)
+class RedesignProblem:
+    """A redesign: what is changed, what is minimised, what must hold.
+
+    Parameters
+    ----------
+    system : MountSystem
+        The start design.
+    band : (lo, hi), optional
+        Undesirable band in Hz (needed by ``penalty`` and ``clear-band``).
+    variant : {"penalty", "clear-band"}
+        ``penalty``: minimise the paper's ``P = a F + b S``. ``clear-band``: the smallest
+        change (``objective``) with every frequency outside ``[lo - margin, hi + margin]``.
+    vary, mounts, scales, bounds, fix, link_rates
+        The design space (:class:`~mountopt.model.design.DesignSpace`).
+    weights : (a, b)
+        Penalty weights, default :data:`DEFAULT_WEIGHTS`.
+    deadband : float
+        Dead band ``A`` of the size-of-change penalty ``S`` (normalised units).
+    margin : float
+        clear-band (and robust clearance): Hz kept clear on both sides of the band.
+    objective : {"sum_squares", "size_penalty"}
+        clear-band's measure of change: ``sum E^2`` or the dead-banded ``S``.
+    max_size : float, optional
+        Upper limit on ``S`` (adds :class:`~mountopt.optimize.criterion.SizeLimit`).
+    constraints : sequence of Criterion
+        Further design criteria (:mod:`mountopt.criteria`, or your own).
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> p = RedesignProblem(load_problem("v6_diesel"), (9.0, 13.5), variant="clear-band")
+    >>> p.space.size, [c.name for c in p.criteria]
+    (28, ['band_clearance'])
+    >>> RedesignProblem.from_json(p.to_json()).structure_key() == p.structure_key()
+    True
+    """
+
+    system: MountSystem
+    band: tuple[float, float] | None = None
+    variant: str = "penalty"
+    vary: tuple[str, ...] = DEFAULT_VARY
+    mounts: tuple[str, ...] | None = None
+    scales: Mapping[str, float] = field(default_factory=dict)
+    bounds: Mapping[str, float] = field(default_factory=dict)
+    fix: tuple[str, ...] = ()
+    link_rates: tuple[str, ...] = ()
+    weights: tuple[float, float] = DEFAULT_WEIGHTS
+    deadband: float = 0.0
+    margin: float = 0.0
+    objective: str = "sum_squares"
+    max_size: float | None = None
+    constraints: tuple[Criterion, ...] = ()
+    space: DesignSpace = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.system, MountSystem):
+            raise ArgumentTypeError(
+                f"expected a MountSystem (e.g. mountopt.load_problem(...)), "
+                f"got {type(self.system).__name__}"
+            )
+        set_ = object.__setattr__
+        set_(self, "variant", _choice("variant", self.variant, VARIANTS))
+        set_(self, "objective", _choice("objective", self.objective, OBJECTIVES))
+        if self.band is not None:
+            set_(self, "band", check_band(self.band))
+        try:
+            a, b = self.weights
+        except (TypeError, ValueError):
+            raise DesignError(f"weights must be two numbers A B, got {self.weights!r}") from None
+        a, b = nonnegative("weight a", a), nonnegative("weight b", b)
+        if self.variant == "penalty" and a == 0 and b == 0:
+            raise DesignError("weights a and b are both zero: nothing to minimise")
+        set_(self, "weights", (a, b))
+        set_(self, "deadband", nonnegative("deadband", self.deadband))
+        set_(self, "margin", nonnegative("margin", self.margin))
+        if self.max_size is not None:
+            set_(self, "max_size", nonnegative("max_size", self.max_size))
+        set_(self, "constraints", as_criteria(self.constraints))
+        set_(self, "vary", _tuple_of_names(self.vary) or ())
+        set_(self, "mounts", _tuple_of_names(self.mounts))
+        set_(self, "fix", _tuple_of_names(self.fix) or ())
+        set_(self, "link_rates", _tuple_of_names(self.link_rates) or ())
+        for name in ("scales", "bounds"):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, Mapping):
+                raise DesignError(f"{name}: expected a mapping GROUP -> number, got {value!r}")
+            set_(self, name, dict(value or {}))
+        space = DesignSpace(
+            self.system,
+            self.vary,
+            self.mounts,
+            self.scales,
+            self.bounds,
+            self.fix,
+            self.link_rates,
+        )
+        set_(self, "space", space)
+        set_(self, "vary", space.vary)
+
+    # --- derived -----------------------------------------------------------------------
+    @property
+    def criteria(self) -> tuple[Criterion, ...]:
+        """Every criterion of the NLP: the variant's and the size limit's, then the user's."""
+        implied: list[Criterion] = []
+        if self.variant == "clear-band":
+            implied.append(BandClearance())
+        if self.max_size is not None:
+            implied.append(SizeLimit())
+        return (*implied, *self.constraints)
+
+    @property
+    def needs_deadband(self) -> bool:
+        """Whether the NLP must carry the dead band of ``S`` (slack variables)."""
+        return self.deadband > 0 or self.objective == "size_penalty"
+
+    @property
+    def uses_band(self) -> bool:
+        return self.variant in VARIANTS or any(c.requires_band for c in self.criteria)
+
+    def require_band(self) -> tuple[float, float]:
+        if self.band is None:
+            raise DesignError(f"the {self.variant} variant needs a band (LO, HI) in Hz")
+        return self.band
+
+    def replace(self, **changes: Any) -> RedesignProblem:
+        """A copy with some options changed, validated again."""
+        unknown = set(changes) - set(self.option_names())
+        if unknown:
+            k = sorted(unknown)[0]
+            raise DesignError(
+                f"unknown redesign option {k!r}" + did_you_mean(k, self.option_names())
+            )
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def option_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in dataclasses.fields(cls) if f.init and f.name != "system")
+
+    def parameter_values(self) -> ParameterValues:
+        """The data of this problem as NLP parameter values."""
+        lo, hi = self.band if self.band is not None else (F_LO.default, F_HI.default)
+        values = {
+            F_LO: lo,
+            F_HI: hi,
+            WEIGHT_A: self.weights[0],
+            WEIGHT_B: self.weights[1],
+            DEADBAND: self.deadband,
+            MARGIN: self.margin,
+        }
+        if self.max_size is not None:
+            values[SIZE_LIMIT] = self.max_size
+        return ParameterValues(values)
+
+    # --- serialisation -----------------------------------------------------------------
+    def to_dict(self, *, with_system: bool = True) -> dict[str, Any]:
+        """Plain JSON data; ``with_system=False`` leaves out the problem-file text."""
+        out: dict[str, Any] = {}
+        if with_system:
+            from mountopt.io.problem_file import dumps_problem
+
+            out["system"] = dumps_problem(self.system)
+        out["system_name"] = self.system.name
+        for name in self.option_names():
+            value = getattr(self, name)
+            if name == "constraints":
+                value = [c.to_spec() for c in value]
+            elif isinstance(value, tuple):
+                value = list(value)
+            elif isinstance(value, Mapping):
+                value = dict(value)
+            out[name] = value
+        return out
+
+    @classmethod
+    def from_dict(
+        cls, data: Mapping[str, Any], system: MountSystem | None = None
+    ) -> RedesignProblem:
+        data = dict(data)
+        if system is None:
+            from mountopt.io.problem_file import loads_problem
+
+            if "system" not in data:
+                raise DesignError("redesign problem data without its system")
+            system = loads_problem(data["system"], f"<problem {data.get('system_name', '?')}>")
+        kwargs = {k: data[k] for k in cls.option_names() if k in data}
+        if kwargs.get("band") is not None:
+            kwargs["band"] = tuple(kwargs["band"])
+        kwargs["constraints"] = tuple(criterion_from_spec(c) for c in kwargs.get("constraints", ()))
+        for k in ("weights",):
+            if k in kwargs:
+                kwargs[k] = tuple(kwargs[k])
+        return cls(system, **kwargs)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True, allow_nan=False)
+
+    @classmethod
+    def from_json(cls, text: str) -> RedesignProblem:
+        return cls.from_dict(json.loads(text))
+
+    def structure(self) -> dict[str, Any]:
+        """What the NLP build depends on (not the band, weights, margin, limits, bounds)."""
+        d = self.to_dict()
+        for k in ("band", "bounds", "weights", "deadband", "margin", "max_size"):
+            d.pop(k)
+        d.pop("system_name")
+        d["needs_deadband"] = self.needs_deadband
+        d["size_limit"] = self.max_size is not None
+        return d
+
+    def structure_key(self) -> str:
+        """SHA-256 of :meth:`structure`: problems with equal keys share one NLP build."""
+        text = json.dumps(self.structure(), sort_keys=True, allow_nan=False)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def describe(self) -> str:
+        """One line: variant, band, groups, mounts and parameter count."""
+        band = "" if self.band is None else f", band {self.band[0]:g}-{self.band[1]:g} Hz"
+        return (
+            f"{self.variant}{band}; vary {', '.join(self.space.vary)}; "
+            f"mounts {', '.join(self.space.mounts)}; {self.space.size} parameters"
+        )

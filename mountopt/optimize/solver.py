@@ -1,0 +1,490 @@
+"""How a redesign is solved: the built NLP, the multistart, the check, the fallback.
+
+:class:`Redesign` builds the NLP of a :class:`~mountopt.optimize.problem.RedesignProblem`
+once (about 0.1 s) and solves it for many data sets (milliseconds each): other bands,
+weights, margins, size limits and bounds, from any starts. :func:`optimize` is the
+one-call wrapper. Every answer is checked with scipy ``eigh`` of the final design and by
+each criterion's numpy check; the reported frequencies and penalties come from that check.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from mountopt.errors import DesignError, InaccurateSolutionWarning, SolverError, did_you_mean
+from mountopt.model.design import DesignSpace
+from mountopt.model.system import MountSystem
+from mountopt.optimize import status as st
+from mountopt.optimize.check import FREQUENCY_CHECK_RTOL, CheckedDesign
+from mountopt.optimize.nlp import HESSIANS, RawSolve, RedesignNLP
+from mountopt.optimize.parameters import ParameterValues
+from mountopt.optimize.penalties import band_penalty, count_in_band, size_penalty
+from mountopt.optimize.problem import RedesignProblem
+from mountopt.optimize.result import Design, OptimizationResult, Penalties, SolverStats
+
+__all__ = ["START_SPREAD", "Redesign", "SolverOptions", "optimize", "split_options", "start_points"]
+
+#: Random starts are drawn uniformly within +-this many units of normalised change (and
+#: within the bounds).
+START_SPREAD = 2.0
+
+
+def start_points(
+    space: DesignSpace, starts: int, seed: int | None, spread: float = START_SPREAD
+) -> np.ndarray:
+    """``starts`` normalised start designs: the original first, then seeded random ones."""
+    if isinstance(starts, bool) or not isinstance(starts, int | np.integer) or starts < 1:
+        raise DesignError(f"starts must be a positive integer, got {starts!r}")
+    if seed is not None and (
+        isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0
+    ):
+        raise DesignError(f"seed must be a non-negative integer, got {seed!r}")
+    rng = np.random.default_rng(seed)
+    lo = np.maximum(space.lower, -spread)
+    hi = np.minimum(space.upper, spread)
+    out = np.zeros((starts, space.size))
+    if starts > 1:
+        out[1:] = rng.uniform(lo, hi, size=(starts - 1, space.size))
+    return out
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How to solve: multistart, failure handling, IPOPT settings (one default each).
+
+    Parameters
+    ----------
+    starts, seed
+        Multistart: the original design first, then ``starts - 1`` seeded random starts.
+    raise_on_failure : bool
+        Raise :class:`~mountopt.errors.SolverError` (with ``.result``) if the best start's
+        status is ``failed`` or ``check_failed``.
+    find_best_penalty : bool
+        clear-band, when no start clears the band: also minimise the band penalty within
+        the bounds, so the result reports the best ``F`` reachable.
+    hessian : {"exact", "limited-memory"}
+    ipopt_options : mapping
+        Overrides of IPOPT's settings (``ipopt.`` prefix as in CasADi).
+    verbose : bool
+        Show IPOPT's banner and iteration log.
+    """
+
+    starts: int = 1
+    seed: int | None = 0
+    raise_on_failure: bool = True
+    find_best_penalty: bool = True
+    hessian: str = "exact"
+    ipopt_options: Mapping[str, Any] = field(default_factory=dict)
+    verbose: bool = False
+
+    #: Options fixed when the NLP is built (the others apply per solve).
+    BUILD = ("hessian", "ipopt_options", "verbose")
+
+    def __post_init__(self) -> None:
+        if self.hessian not in HESSIANS:
+            raise DesignError(f"hessian must be 'exact' or 'limited-memory', got {self.hessian!r}")
+        if not isinstance(self.ipopt_options, Mapping):
+            raise DesignError(f"ipopt_options: expected a mapping, got {self.ipopt_options!r}")
+        object.__setattr__(self, "ipopt_options", dict(self.ipopt_options))
+
+    @classmethod
+    def option_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def replace(self, **changes: Any) -> SolverOptions:
+        return dataclasses.replace(self, **changes)
+
+
+def split_options(options: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Keyword arguments into (problem options, solver options); unknown names are errors."""
+    problem_names = RedesignProblem.option_names()
+    solver_names = SolverOptions.option_names()
+    problem, solver = {}, {}
+    for k, v in options.items():
+        if k in problem_names:
+            problem[k] = v
+        elif k in solver_names:
+            solver[k] = v
+        else:
+            raise DesignError(
+                f"unknown option {k!r}" + did_you_mean(k, (*problem_names, *solver_names))
+            )
+    return problem, solver
+
+
+@dataclass(frozen=True)
+class _Checked:
+    raw: RawSolve
+    status: str
+    frequencies_hz: np.ndarray
+    error_hz: float
+    F: float
+    S: float
+    P: float
+    objective: float
+    violations: tuple[str, ...]
+
+
+class Redesign:
+    """A redesign problem with its NLP built once, solved for many data sets.
+
+    Parameters
+    ----------
+    problem : RedesignProblem or MountSystem
+        What to solve; a MountSystem with ``variant`` and problem options as keywords
+        builds the problem here.
+    variant : str, optional
+        With a MountSystem: ``"penalty"`` (default) or ``"clear-band"``.
+    options : SolverOptions, optional
+        How to solve; keywords named like its fields override it.
+    **kwargs
+        Fields of :class:`~mountopt.optimize.problem.RedesignProblem` and
+        :class:`SolverOptions`.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> redesign = Redesign(load_problem("v6_diesel"), "clear-band", vary=["orientation"])
+    >>> [redesign.solve(band).n_in_band for band in [(9.0, 13.5), (10.0, 12.5)]]
+    [0, 0]
+    """
+
+    def __init__(
+        self,
+        problem: RedesignProblem | MountSystem,
+        variant: str | None = None,
+        *,
+        options: SolverOptions | None = None,
+        **kwargs: Any,
+    ) -> None:
+        problem_kw, solver_kw = split_options(kwargs)
+        if isinstance(problem, RedesignProblem):
+            if variant is not None:
+                problem_kw["variant"] = variant
+            problem = problem.replace(**problem_kw) if problem_kw else problem
+        else:
+            if variant is not None:
+                problem_kw["variant"] = variant
+            problem = RedesignProblem(problem, **problem_kw)
+        self.problem = problem
+        self.options = (options or SolverOptions()).replace(**solver_kw)
+        self.nlp = self._build(problem)
+        self.initial_frequencies_hz = CheckedDesign(
+            problem.space, np.zeros(problem.space.size)
+        ).frequencies_hz
+        self._fallback: Redesign | None = None
+
+    def _build(self, problem: RedesignProblem) -> RedesignNLP:
+        o = self.options
+        return RedesignNLP(
+            problem, hessian=o.hessian, ipopt_options=o.ipopt_options, verbose=o.verbose
+        )
+
+    # --- the built structure -----------------------------------------------------------
+    @property
+    def space(self) -> DesignSpace:
+        return self.problem.space
+
+    @property
+    def system(self) -> MountSystem:
+        return self.problem.system
+
+    @property
+    def variant(self) -> str:
+        return self.problem.variant
+
+    def _serves(self, problem: RedesignProblem) -> None:
+        """Raise unless this build can solve ``problem`` (same structure)."""
+        built, asked = self.problem.structure(), problem.structure()
+        flags = ("needs_deadband", "size_limit")
+        for k in flags:  # a build with the dead band / size limit serves problems without
+            if asked.pop(k) and not built[k]:
+                what = "a dead band (deadband > 0)" if k == "needs_deadband" else "a size limit"
+                raise DesignError(
+                    f"this Redesign was built without {what}; build one with it "
+                    "(e.g. Redesign(system, variant, deadband=...))"
+                )
+            built.pop(k)
+        diff = sorted(k for k in built if built[k] != asked.get(k))
+        if diff:
+            raise DesignError(
+                "these options change the NLP's structure and need a new Redesign: "
+                + ", ".join(diff)
+            )
+
+    # --- solving -------------------------------------------------------------------------
+    def solve(
+        self,
+        band: Sequence[float] | None = None,
+        *,
+        start_designs: np.ndarray | None = None,
+        **overrides: Any,
+    ) -> OptimizationResult:
+        """Solve from the options' starts (or ``start_designs``); the best checked design.
+
+        Parameters
+        ----------
+        band : (lo, hi), optional
+            Undesirable band (Hz) of this solve; default the problem's.
+        start_designs : array, optional
+            Explicit normalised start designs, shape ``(k, size)`` (overrides ``starts``).
+        **overrides
+            Problem data (``weights``, ``deadband``, ``margin``, ``max_size``, ``bounds``,
+            ...) and solver options (``starts``, ``seed``, ``raise_on_failure``, ...) of this
+            solve.
+        """
+        t_total = time.perf_counter()
+        problem_kw, solver_kw = split_options(overrides)
+        if band is not None:
+            problem_kw["band"] = band
+        problem = self.problem.replace(**problem_kw) if problem_kw else self.problem
+        self._serves(problem)
+        options = self.options.replace(**solver_kw) if solver_kw else self.options
+        if problem.uses_band:
+            problem.require_band()
+        space = problem.space
+        if start_designs is None:
+            seeds = start_points(space, options.starts, options.seed)
+        else:
+            seeds = np.atleast_2d(np.asarray(start_designs, dtype=float))
+            if seeds.shape[1] != space.size:
+                raise DesignError(f"start designs need {space.size} columns, got {seeds.shape[1]}")
+        values = problem.parameter_values()
+        checked = [
+            self._check(problem, self.nlp.solve(E0, values, space.lower, space.upper), values)
+            for E0 in seeds
+        ]
+        best, status = _pick(checked)
+        chosen = checked[best]
+        n_ok = sum(c.status in st.SUCCESS_STATUSES for c in checked)
+        message = self._message(problem, status, chosen, len(checked), n_ok)
+        reported = chosen
+        if (
+            n_ok == 0
+            and status == st.INFEASIBLE
+            and options.find_best_penalty
+            and problem.variant == "clear-band"
+        ):
+            fallback = self._best_penalty(problem, seeds)
+            if fallback is not None:
+                reported = dataclasses.replace(fallback, P=fallback.F)
+                message += (
+                    f"; the lowest band penalty within the bounds is F = {fallback.F:.4g} with "
+                    f"{int(count_in_band(fallback.frequencies_hz, *problem.band))} frequencies "
+                    "in the band (design reported)"
+                )
+        result = self._result(problem, status, message, checked, best, reported, t_total)
+        if result.status == st.OPTIMAL_INACCURATE:
+            warnings.warn(
+                f"IPOPT stopped at its acceptable level, not its optimal tolerance: {message}",
+                InaccurateSolutionWarning,
+                stacklevel=2,
+            )
+        if options.raise_on_failure and result.status in (st.FAILED, st.CHECK_FAILED):
+            raise SolverError(f"redesign failed ({result.status}): {message}", result)
+        return result
+
+    def _check(self, problem: RedesignProblem, raw: RawSolve, values: ParameterValues) -> _Checked:
+        """The independent check of one IPOPT run (eigh, then every criterion's numpy rows)."""
+        values = values.updated(raw.start_parameters)
+        design = CheckedDesign(problem.space, raw.E)
+        f = design.frequencies_hz
+        err = float(np.max(np.abs(np.sort(raw.nlp_frequencies_hz) - f)))
+        band = problem.band
+        F = float(band_penalty(f, *band)) if band is not None else 0.0
+        S = float(size_penalty(raw.E, problem.deadband))
+        a, b = problem.weights
+        P = a * F + b * S
+        violations: list[str] = []
+        if err > FREQUENCY_CHECK_RTOL * float(f.max()):
+            violations.append(f"NLP frequencies differ from eigh by {err:.3g} Hz")
+        for criterion in problem.criteria:
+            msg = criterion.check(design, values)
+            if msg:
+                violations.append(msg)
+        if problem.variant == "clear-band":
+            objective = float(np.sum(raw.E**2)) if problem.objective == "sum_squares" else S
+        else:
+            objective = P
+        status = raw.status
+        if status in st.SUCCESS_STATUSES and violations:
+            status = st.CHECK_FAILED
+        return _Checked(raw, status, f, err, F, S, P, objective, tuple(violations))
+
+    def _result(
+        self,
+        problem: RedesignProblem,
+        status: str,
+        message: str,
+        checked: list[_Checked],
+        best: int,
+        reported: _Checked,
+        t_total: float,
+    ) -> OptimizationResult:
+        band = problem.band
+        design = CheckedDesign(problem.space, reported.raw.E)
+        values = problem.parameter_values().updated(reported.raw.start_parameters)
+        report = [r for c in problem.criteria for r in c.report(design, values)]
+        chosen = checked[best]
+        return OptimizationResult(
+            problem=problem,
+            status=status,
+            success=status in st.SUCCESS_STATUSES,
+            message=message,
+            design=Design(
+                E=reported.raw.E,
+                system=problem.space.system_at(
+                    reported.raw.E, name=f"{problem.system.name}_redesign"
+                ),
+                frequencies_hz=reported.frequencies_hz,
+                nlp_frequencies_hz=chosen.raw.nlp_frequencies_hz,
+                frequency_check_error_hz=chosen.error_hz,
+            ),
+            penalties=Penalties(
+                F=reported.F,
+                S=reported.S,
+                P=reported.P,
+                objective=chosen.objective,
+                initial_F=float(band_penalty(self.initial_frequencies_hz, *band)) if band else 0.0,
+            ),
+            stats=SolverStats(
+                iterations=chosen.raw.iterations,
+                evaluations=chosen.raw.evaluations,
+                solve_time_s=chosen.raw.solve_time_s,
+                total_time_s=time.perf_counter() - t_total,
+                build_time_s=self.nlp.build_time_s,
+                return_status=chosen.raw.return_status,
+                best_start=best,
+                n_starts=len(checked),
+                n_success=sum(c.status in st.SUCCESS_STATUSES for c in checked),
+            ),
+            starts=_start_table(checked, band),
+            constraints=pd.DataFrame(report),
+            initial_frequencies_hz=self.initial_frequencies_hz,
+        )
+
+    def _message(
+        self, problem: RedesignProblem, status: str, c: _Checked, n_starts: int, n_ok: int
+    ) -> str:
+        lo, hi = problem.band if problem.band is not None else (0.0, 0.0)
+        starts = f"{n_ok} of {n_starts} starts converged"
+        if status in st.SUCCESS_STATUSES:
+            if problem.variant == "clear-band":
+                edge = f" (margin {problem.margin:g} Hz)" if problem.margin else ""
+                return f"all frequencies outside {lo:g}-{hi:g} Hz{edge}; {starts}"
+            n_in = int(count_in_band(c.frequencies_hz, lo, hi))
+            return f"{n_in} frequencies in {lo:g}-{hi:g} Hz, F = {c.F:.4g}; {starts}"
+        if status == st.INFEASIBLE:
+            return (
+                "infeasible: no start found a design that meets every constraint "
+                f"within the bounds ({starts})"
+            )
+        if status == st.CHECK_FAILED:
+            return "the final design failed the independent check: " + "; ".join(c.violations)
+        return f"IPOPT stopped with {c.raw.return_status} ({starts})"
+
+    def _best_penalty(self, problem: RedesignProblem, seeds: np.ndarray) -> _Checked | None:
+        """The lowest band penalty within the bounds (criteria needing the band dropped)."""
+        penalty = problem.replace(
+            variant="penalty",
+            weights=(1.0, 1e-6),
+            margin=0.0,
+            constraints=tuple(c for c in problem.constraints if not c.requires_band),
+        )
+        if self._fallback is None:
+            self._fallback = Redesign(penalty, options=self.options)
+        fb = self._fallback
+        values = penalty.parameter_values()
+        best: _Checked | None = None
+        for E0 in seeds:
+            c = fb._check(
+                penalty, fb.nlp.solve(E0, values, penalty.space.lower, penalty.space.upper), values
+            )
+            if c.status in st.SUCCESS_STATUSES and (best is None or c.F < best.F):
+                best = c
+        return best
+
+
+def _pick(checked: list[_Checked]) -> tuple[int, str]:
+    """The best verified start (lowest objective), else the one closest to feasible."""
+    ok = [i for i, c in enumerate(checked) if c.status in st.SUCCESS_STATUSES]
+    if ok:
+        best = min(ok, key=lambda i: (checked[i].objective, i))
+        return best, checked[best].status
+    best = min(
+        range(len(checked)),
+        key=lambda i: (checked[i].raw.max_constraint_violation, checked[i].objective),
+    )
+    status = checked[best].status
+    if any(c.status == st.INFEASIBLE for c in checked):
+        status = st.INFEASIBLE
+    return best, status
+
+
+def _start_table(checked: list[_Checked], band: tuple[float, float] | None) -> pd.DataFrame:
+    return pd.DataFrame(
+        [
+            {
+                "start": i,
+                "status": c.status,
+                "success": c.status in st.SUCCESS_STATUSES,
+                "objective": c.objective,
+                "F": c.F,
+                "S": c.S,
+                "P": c.P,
+                "n_in_band": int(count_in_band(c.frequencies_hz, *band)) if band else 0,
+                "iterations": c.raw.iterations,
+                "evaluations": c.raw.evaluations,
+                "solve_time_s": c.raw.solve_time_s,
+                "frequency_check_error_hz": c.error_hz,
+                "return_status": c.raw.return_status,
+                "problems": "; ".join(c.violations),
+                **{f"f{k + 1}_hz": v for k, v in enumerate(c.frequencies_hz)},
+            }
+            for i, c in enumerate(checked)
+        ]
+    )
+
+
+def optimize(
+    system: MountSystem | RedesignProblem, band: Sequence[float] | None = None, **options: Any
+) -> OptimizationResult:
+    """Redesign the mounts: build the problem, solve it, return the checked result.
+
+    ``options`` are the fields of :class:`~mountopt.optimize.problem.RedesignProblem`
+    (``variant``, ``vary``, ``mounts``, ``weights``, ``deadband``, ``scales``, ``bounds``,
+    ``margin``, ``objective``, ``max_size``, ``constraints``, ...) and of
+    :class:`SolverOptions` (``starts``, ``seed``, ``raise_on_failure``, ...).
+
+    Returns
+    -------
+    OptimizationResult
+        Checked with scipy ``eigh`` on the final design. Warns
+        (:class:`~mountopt.errors.InaccurateSolutionWarning`) on an inaccurate solve; raises
+        :class:`~mountopt.errors.SolverError` on a failed one unless ``raise_on_failure`` is
+        false. An infeasible clear-band returns ``status="infeasible"``, ``success=False``.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> r = optimize(load_problem("v6_diesel"), (9.0, 13.5), variant="clear-band",
+    ...              vary=["orientation"])
+    >>> r.success, r.n_in_band
+    (True, 0)
+    """
+    problem_kw, solver_kw = split_options(options)
+    if band is not None:
+        problem_kw["band"] = band
+    if isinstance(system, RedesignProblem):
+        problem = system.replace(**problem_kw) if problem_kw else system
+    else:
+        problem = RedesignProblem(system, **problem_kw)
+    return Redesign(problem, options=SolverOptions(**solver_kw)).solve()

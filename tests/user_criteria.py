@@ -1,0 +1,25 @@
+"""A criterion written by a user, outside the package (imported by path in the tests)."""
+
+import math
+
+from mountopt.criteria import Criterion, row
+
+
+class ModeAtLeast(Criterion):
+    """The ``mode``-th lowest natural frequency at least ``hz``."""
+
+    name = "mode_at_least"
+
+    def __init__(self, mode: int, hz: float) -> None:
+        self.mode, self.hz = int(mode), float(hz)
+
+    def to_params(self):
+        return {"mode": self.mode, "hz": self.hz}
+
+    def build(self, ctx):
+        yield ctx.mode_frequencies()[self.mode - 1], self.hz, math.inf
+
+    def rows(self, design, values):
+        f = design.frequencies_hz[self.mode - 1]
+        ok = f >= self.hz * (1 - 1e-6)
+        return [row("mode frequency (Hz)", f"mode {self.mode}", f, f">= {self.hz:g}", ok)]
