@@ -1,5 +1,6 @@
 """Numerical analysis of a design with numpy/scipy: modes, energy, forces, static deflection,
-roll axes, tolerances (Monte Carlo) and sensitivities. Imported on first use."""
+roll axes, tolerances (Monte Carlo), sensitivities, and the forced response (frequency
+response, damped modes, time response). Imported on first use."""
 
 from mountopt.lazy import lazy_attributes
 
@@ -18,6 +19,12 @@ _NAMES = {
     "RollAxes": "mountopt.analysis.roll_axis",
     "roll_axes": "mountopt.analysis.roll_axis",
     "torque_roll_axis": "mountopt.analysis.roll_axis",
+    "ForcedResponse": "mountopt.analysis.response",
+    "frequency_response": "mountopt.analysis.response",
+    "damped_modes": "mountopt.analysis.damped",
+    "TimeResponse": "mountopt.analysis.transient",
+    "run_up": "mountopt.analysis.transient",
+    "shock": "mountopt.analysis.transient",
     "check_restrained": "mountopt.model.restraint",
     "check_conditioning": "mountopt.model.restraint",
 }

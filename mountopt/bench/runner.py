@@ -303,7 +303,62 @@ def case_throughput(batch: int) -> list[dict[str, Any]]:
     ]
 
 
-CASES = ("1", "2", "3", "4", "5", "6", "7")
+def case_response(points: int) -> list[dict[str, Any]]:
+    """Forced response throughput: frequency points per second with every mount's force."""
+    from mountopt.analysis.response import frequency_response
+    from mountopt.io.problem_file import load_problem
+    from mountopt.model.dynamic_stiffness import deflection_maps, effective_rates
+
+    system = load_problem("v6_diesel_idle")
+    lo, hi = 5.0, 25.0
+    mass = system.mass_matrix()
+    maps = np.array(deflection_maps(system.positions, system.orientations, system.body.cg))
+    q = system.excitations[0].load_vector(system.body.cg)
+    n_loop = 2000
+    f_loop = np.linspace(lo, hi, n_loop)
+    t0 = time.perf_counter()
+    loop_rss = np.empty(n_loop)
+    for i, f in enumerate(f_loop):  # what one writes without batching: one solve per point
+        keff = effective_rates(system, [f])[0]
+        k = np.einsum("na,naj,nak->jk", keff, maps, maps)
+        x = np.linalg.solve(k - (2 * np.pi * f) ** 2 * mass, q)
+        loop_rss[i] = np.sqrt(np.sum(np.abs(keff * np.einsum("naj,j->na", maps, x)) ** 2))
+    loop = n_loop / (time.perf_counter() - t0)
+    rows = [
+        {
+            "case": "8. forced response throughput",
+            "method": "per-point numpy loop (assembly, solve, mount forces)",
+            "points": n_loop,
+            "points_per_s": loop,
+            "agrees": True,
+        }
+    ]
+    for method, n in (("direct", points // 5), ("modal", points)):
+        t0 = time.perf_counter()
+        r = frequency_response(system, frequency_hz=(lo, hi), points=n, method=method)
+        rss = r.rss_mount_force_n
+        rate = n / (time.perf_counter() - t0)
+        check = np.interp(f_loop, r.values, rss)  # on the loop's grid (the batch is finer)
+        exact = frequency_response(
+            system, frequency_hz=(lo, hi), values=f_loop, method=method
+        ).rss_mount_force_n
+        agree = bool(np.allclose(exact, loop_rss, rtol=1e-9)) and bool(
+            np.allclose(check, loop_rss, rtol=1e-3)
+        )
+        label = {"direct": "batched complex solve", "modal": "batched state-space expansion"}
+        rows.append(
+            {
+                "case": "8. forced response throughput",
+                "method": f"{label[method]}, {n} points, mount forces",
+                "points": n,
+                "points_per_s": rate,
+                "agrees": agree,
+            }
+        )
+    return rows
+
+
+CASES = ("1", "2", "3", "4", "5", "6", "7", "8")
 
 
 def run_benchmark(
@@ -366,6 +421,9 @@ def run_benchmark(
     if "6" in cases:
         log("case 6: analysis throughput")
         out["throughput"] = pd.DataFrame(case_throughput(20_000 if quick else 100_000))
+    if "8" in cases:
+        log("case 8: forced response throughput")
+        out["response"] = pd.DataFrame(case_response(100_000 if quick else 1_000_000))
     return out
 
 
@@ -448,6 +506,18 @@ def markdown(results: dict[str, pd.DataFrame]) -> str:
             ("designs per second", "designs_per_s", "{:,.0f}"),
         )
         lines += ["", *_md_table(tp.to_dict(orient="records"), cols)]
+    rp = results.get("response")
+    if rp is not None and not rp.empty:
+        base = float(rp["points_per_s"].iloc[0])
+        recs = [{**r, "ratio": r["points_per_s"] / base} for r in rp.to_dict(orient="records")]
+        cols = (
+            ("case", "case", "{}"),
+            ("what", "method", "{}"),
+            ("frequency points per second", "points_per_s", "{:,.0f}"),
+            ("vs loop", "ratio", "{:.0f}x"),
+            ("agrees with the loop", "agrees", "{}"),
+        )
+        lines += ["", *_md_table(recs, cols)]
     return "\n".join(lines)
 
 

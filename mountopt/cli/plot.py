@@ -9,7 +9,7 @@ from mountopt.errors import DesignError, did_you_mean
 
 __all__ = ["WHATS", "add_parser", "run"]
 
-WHATS = ("spectrum", "mode", "energy", "pareto")
+WHATS = ("spectrum", "mode", "energy", "pareto", "response", "run-up")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -35,6 +35,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--compare", metavar="OTHER", help="spectrum: a redesigned problem file to show below"
     )
     p.add_argument("--point", type=int, help="pareto: highlight this point")
+    p.add_argument(
+        "--measure",
+        default="rss_mount_force_n",
+        help="response: rss_mount_force_n (default), total_force_n, total_moment_nm, "
+        "transmissibility or cg_acceleration",
+    )
+    p.add_argument(
+        "--rpm", nargs=2, type=float, metavar=("LO", "HI"), help="response/run-up: rpm range"
+    )
+    p.add_argument("--duration", type=float, default=10.0, help="run-up: length (s, default 10)")
     p.add_argument(
         "--out", required=True, metavar="FILE", help=".png/.pdf/.svg; .gif or .html animates a mode"
     )
@@ -83,6 +93,20 @@ def run(args: argparse.Namespace) -> int:
             )
         elif args.what == "energy":
             fig = plot_energy(system).figure
+        elif args.what == "response":
+            from mountopt.analysis.response import frequency_response
+            from mountopt.plotting import plot_response
+
+            designs = [system] + ([load_problem(args.compare)] if args.compare else [])
+            results = [frequency_response(d, rpm=args.rpm, points=401) for d in designs]
+            fig = plot_response(results, args.measure).figure
+        elif args.what == "run-up":
+            from mountopt.analysis.transient import run_up
+            from mountopt.plotting import plot_time_history
+
+            if args.rpm is None:
+                raise DesignError("--what run-up needs --rpm START END")
+            fig = plot_time_history(run_up(system, args.rpm, duration_s=args.duration)).figure
         elif animated:
             save_animation(animate_mode(system, args.mode), out, overwrite=True)
             print(f"wrote {out}")

@@ -47,6 +47,7 @@ from mountopt.errors import InvalidSystemError, ProblemFileError, did_you_mean
 from mountopt.io import toml_writer
 from mountopt.io.atomic import write_text_atomic
 from mountopt.io.registry import find_problem, shipped_problems
+from mountopt.model.forcing import DynamicRates, Excitation, OperatingRange
 from mountopt.model.restraint import check_conditioning, check_restrained
 from mountopt.model.system import Body, LoadCase, Mount, MountSystem
 from mountopt.model.validate import number, vector
@@ -62,11 +63,45 @@ __all__ = [
     "system_to_dict",
 ]
 
-TOP_KEYS = {"name", "title", "source", "body", "mounts", "load_cases", "reference"}
+TOP_KEYS = {
+    "name",
+    "title",
+    "source",
+    "body",
+    "mounts",
+    "load_cases",
+    "excitations",
+    "operating",
+    "reference",
+}
 BODY_KEYS = {"mass", "inertia", "cg", "gravity", "dimensions", "crank_axis", "inertia_check"}
 LOAD_CASE_KEYS = {"name", "force", "moment", "gravity"}
 BODY_REQUIRED = ("mass", "inertia")
-MOUNT_KEYS = {"name", "position", "stiffness", "orientation", "limits"}
+MOUNT_KEYS = {
+    "name",
+    "position",
+    "stiffness",
+    "orientation",
+    "limits",
+    "loss_factor",
+    "damping",
+    "dynamic",
+    "support_stiffness",
+}
+DYNAMIC_KEYS = {"frequency_hz", "stiffness", "loss_factor"}
+EXCITATION_KEYS = {
+    "name",
+    "force",
+    "moment",
+    "point",
+    "phase_deg",
+    "order",
+    "frequency_hz",
+    "amplitude",
+    "reference_rpm",
+    "reference_hz",
+}
+OPERATING_KEYS = {"rpm", "frequency_hz"}
 MOUNT_REQUIRED = ("position", "stiffness")
 REFERENCE_KEYS = {
     "frequencies_hz",
@@ -213,9 +248,18 @@ def system_from_dict(
     ):
         fields.setdefault("name", str(i + 1))
         try:
+            if "dynamic" in fields:
+                table = _require_table(ctx, f"{key}.dynamic", fields["dynamic"])
+                _check_keys(ctx, f"{key}.dynamic", table, DYNAMIC_KEYS)
+                for k in ("frequency_hz", "stiffness"):
+                    if k not in table:
+                        raise ctx.error(f"{key}.dynamic.{k}", "missing key")
+                fields["dynamic"] = DynamicRates(**table)
             mounts.append(Mount(**fields))
         except InvalidSystemError as exc:
-            raise ctx.error(key + exc.key.removeprefix("mount"), exc.message) from None
+            where = exc.key.removeprefix("mount")
+            where = "." + where if where.startswith("dynamic") else where
+            raise ctx.error(key + where, exc.message) from None
     cases = []
     for _, key, fields in _table_array(ctx, data, "load_cases", LOAD_CASE_KEYS, ("name",)):
         try:
@@ -223,7 +267,20 @@ def system_from_dict(
         except InvalidSystemError as exc:
             raise ctx.error(key + exc.key.removeprefix("load_case"), exc.message) from None
 
-    meta: dict[str, Any] = {"load_cases": tuple(cases)}
+    excitations = []
+    for _, key, fields in _table_array(ctx, data, "excitations", EXCITATION_KEYS, ("name",)):
+        try:
+            excitations.append(Excitation(**fields))
+        except InvalidSystemError as exc:
+            raise ctx.error(key + exc.key.removeprefix("excitation"), exc.message) from None
+    meta: dict[str, Any] = {"load_cases": tuple(cases), "excitations": tuple(excitations)}
+    if "operating" in data:
+        table = _require_table(ctx, "operating", data["operating"])
+        _check_keys(ctx, "operating", table, OPERATING_KEYS)
+        try:
+            meta["operating"] = OperatingRange(**table)
+        except InvalidSystemError as exc:
+            raise ctx.error(exc.key, exc.message) from None
     for k in ("name", "title", "source"):
         if k in data:
             meta[k] = _string(ctx, k, data[k])
@@ -376,6 +433,13 @@ def system_to_dict(system: MountSystem) -> dict[str, Any]:
             {"name": c.name, "force": list(c.force), "moment": list(c.moment), "gravity": c.gravity}
             for c in system.load_cases
         ]
+    if system.excitations:
+        data["excitations"] = [_excitation_to_dict(e) for e in system.excitations]
+    if system.operating is not None:
+        op = system.operating
+        data["operating"] = {
+            k: list(v) for k, v in (("rpm", op.rpm), ("frequency_hz", op.frequency_hz)) if v
+        }
     return data
 
 
@@ -388,6 +452,38 @@ def _mount_to_dict(m: Mount) -> dict[str, Any]:
     }
     if m.limits:
         out["limits"] = {k: list(v) for k, v in m.limits.items()}
+    if any(m.loss_factor):
+        out["loss_factor"] = list(m.loss_factor)
+    if any(m.damping):
+        out["damping"] = list(m.damping)
+    if m.support_stiffness is not None:
+        out["support_stiffness"] = list(m.support_stiffness)
+    if m.dynamic is not None:
+        d = m.dynamic
+        out["dynamic"] = {
+            "frequency_hz": list(d.frequency_hz),
+            "stiffness": [list(r) for r in d.stiffness],
+        }
+        if d.loss_factor is not None:
+            out["dynamic"]["loss_factor"] = [list(r) for r in d.loss_factor]
+    return out
+
+
+def _excitation_to_dict(e: Excitation) -> dict[str, Any]:
+    out: dict[str, Any] = {"name": e.name, "force": list(e.force), "moment": list(e.moment)}
+    if e.point is not None:
+        out["point"] = list(e.point)
+    if e.phase_deg:
+        out["phase_deg"] = e.phase_deg
+    if e.order is not None:
+        out["order"] = e.order
+    if e.frequency_hz is not None:
+        out["frequency_hz"] = list(e.frequency_hz)
+    if e.amplitude != "constant":
+        out["amplitude"] = e.amplitude
+    for k in ("reference_rpm", "reference_hz"):
+        if getattr(e, k) is not None:
+            out[k] = getattr(e, k)
     return out
 
 
@@ -403,6 +499,13 @@ _UNITS = {
     "mounts.position": "m",
     "mounts.stiffness": "N/m: compression, lateral, fore/aft",
     "mounts.orientation": "deg: about body X, then Y, then Z",
+    "mounts.loss_factor": "structural damping: k (1 + i eta)",
+    "mounts.damping": "N s/m, viscous, along the mount's axes",
+    "mounts.support_stiffness": "N/m, in series with the mount",
+    "excitations.force": "N",
+    "excitations.moment": "N m",
+    "excitations.point": "m, where the force acts",
+    "operating.rpm": "rev/min",
 }
 
 

@@ -14,6 +14,7 @@ from mountopt.model.assembly import (
 )
 from mountopt.model.design import DEFAULT_SCALES, DEFAULT_VARY, GROUPS, DesignSpace, Parameter
 from mountopt.model.eigen import Modes, assign_modes, energy_fractions, hz, whiten, whitening
+from mountopt.model.forcing import DynamicRates, Excitation, OperatingRange
 from mountopt.model.restraint import check_conditioning, check_restrained
 from mountopt.model.system import (
     DOF_LABELS,
@@ -37,10 +38,13 @@ __all__ = [
     "MOUNT_AXES",
     "Body",
     "DesignSpace",
+    "DynamicRates",
+    "Excitation",
     "LoadCase",
     "Modes",
     "Mount",
     "MountSystem",
+    "OperatingRange",
     "Parameter",
     "angles_from_rotation",
     "assign_modes",

@@ -15,6 +15,7 @@ import numpy as np
 
 from mountopt.errors import InvalidSystemError, did_you_mean
 from mountopt.model.assembly import mass_matrix, stiffness_matrix
+from mountopt.model.forcing import DynamicRates, Excitation, OperatingRange
 from mountopt.model.validate import number as _number
 from mountopt.model.validate import vector as _vector
 
@@ -179,6 +180,16 @@ class Mount:
         Packaging box for a redesign, absolute values: ``x, y, z`` (m), ``compression,
         lateral, fore_aft`` (N/m), ``theta_x, theta_y, theta_z`` (deg), each ``(lo, hi)``;
         any subset. The design must start inside it.
+    loss_factor : float or 3-vector
+        Structural damping per axis: the dynamic rate is ``k (1 + i eta)`` (default 0).
+    damping : 3-vector
+        Viscous damping per axis, N s/m (default 0).
+    dynamic : DynamicRates, optional
+        Frequency-dependent rates (and loss factors) for the forced response; ``stiffness``
+        stays the static rate.
+    support_stiffness : 3-vector, optional
+        Stiffness (N/m) of the structure under the mount, in series along its axes:
+        ``k_eff = k* s / (k* + s)``; default rigid.
     """
 
     name: str
@@ -186,6 +197,10 @@ class Mount:
     stiffness: Vector3
     orientation: Vector3 = (0.0, 0.0, 0.0)
     limits: Mapping[str, tuple[float, float]] | None = field(default=None, hash=False)
+    loss_factor: Vector3 = (0.0, 0.0, 0.0)
+    damping: Vector3 = (0.0, 0.0, 0.0)
+    dynamic: DynamicRates | None = None
+    support_stiffness: Vector3 | None = None
 
     def __post_init__(self) -> None:
         key = "mount"  # the problem-file loader rewrites this to mounts[i]
@@ -205,6 +220,29 @@ class Mount:
         object.__setattr__(self, "stiffness", rates)
         object.__setattr__(self, "orientation", _vector(f"{key}.orientation", self.orientation))
         object.__setattr__(self, "limits", self._checked_limits(key))
+        eta = self.loss_factor
+        if isinstance(eta, int | float) and not isinstance(eta, bool):
+            eta = (eta, eta, eta)
+        for name, value in (("loss_factor", eta), ("damping", self.damping)):
+            v = _vector(f"{key}.{name}", value)
+            if min(v) < 0:
+                raise InvalidSystemError(f"{key}.{name}", f"must not be negative, got {list(v)}")
+            object.__setattr__(self, name, v)
+        if self.support_stiffness is not None:
+            s = _vector(f"{key}.support_stiffness", self.support_stiffness)
+            if min(s) <= 0:
+                raise InvalidSystemError(
+                    f"{key}.support_stiffness", "must be positive (omit it for a rigid support)"
+                )
+            object.__setattr__(self, "support_stiffness", s)
+        if self.dynamic is not None and not isinstance(self.dynamic, DynamicRates):
+            raise InvalidSystemError(f"{key}.dynamic", "expected a DynamicRates table")
+
+    @property
+    def is_damped(self) -> bool:
+        d = self.dynamic
+        eta = d.loss_factor if d is not None and d.loss_factor else [self.loss_factor]
+        return any(v > 0 for row in eta for v in row) or any(v > 0 for v in self.damping)
 
     def _checked_limits(self, key: str) -> dict[str, tuple[float, float]] | None:
         if self.limits is None:
@@ -293,6 +331,8 @@ class MountSystem:
     title: str = ""
     source: str = ""
     load_cases: tuple[LoadCase, ...] = ()
+    excitations: tuple[Excitation, ...] = ()
+    operating: OperatingRange | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.body, Body):
@@ -321,6 +361,16 @@ class MountSystem:
                     f"load_cases[{i}].name", f"duplicate or reserved load case name {c.name!r}"
                 )
         object.__setattr__(self, "load_cases", cases)
+        excitations = tuple(self.excitations)
+        names = [e.name for e in excitations]
+        for i, e in enumerate(excitations):
+            if not isinstance(e, Excitation):
+                raise InvalidSystemError(f"excitations[{i}]", "expected an Excitation")
+            if names.index(e.name) != i:
+                raise InvalidSystemError(f"excitations[{i}].name", f"duplicate name {e.name!r}")
+        object.__setattr__(self, "excitations", excitations)
+        if self.operating is not None and not isinstance(self.operating, OperatingRange):
+            raise InvalidSystemError("operating", "expected an OperatingRange")
         for key in ("name", "title", "source"):
             if not isinstance(getattr(self, key), str):
                 raise InvalidSystemError(key, "expected a string")

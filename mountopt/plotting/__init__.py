@@ -8,6 +8,7 @@ inspect what was drawn.
 from mountopt.plotting.energy import plot_energy
 from mountopt.plotting.mode_shapes import animate_mode, body_box, plot_mode, save_animation
 from mountopt.plotting.pareto import plot_pareto
+from mountopt.plotting.response import plot_response, plot_time_history
 from mountopt.plotting.spectrum import plot_spectrum
 
 __all__ = [
@@ -16,6 +17,8 @@ __all__ = [
     "plot_energy",
     "plot_mode",
     "plot_pareto",
+    "plot_response",
     "plot_spectrum",
+    "plot_time_history",
     "save_animation",
 ]

@@ -1,0 +1,470 @@
+"""Forced response: what the mounts transmit when the excitations drive the body.
+
+The damped equation of motion of the paper (its eq. 1), harmonic at ``w = 2 pi f``::
+
+    (K*(w) - w^2 M) x = Q,    Q = [f; m + (p - cg) x f] e^{i phase}
+
+with the complex dynamic stiffness ``K*`` of :mod:`mountopt.model.dynamic_stiffness`. Each
+mount transmits ``F_i = k_eff,i (D_i x)`` in its own axes (``R_i F_i`` in body axes); the
+support carries their resultant force and moment.
+
+Operating points are rpm values (each engine order at ``order * rpm / 60`` Hz) or plain
+frequencies (every chosen excitation at that frequency). Excitations of the same order add
+with their phases; different orders are different frequencies, so their amplitudes combine
+as a root-sum-square (the amplitude of equal RMS). Frequency-range excitations act on a
+frequency axis, inside their range.
+
+Two solvers give the same answer (the tests compare them): where ``K* = K + i D + i w C``
+(no frequency tables, no viscous damper on a flexible support) one eigen-decomposition of
+the 12-state system gives every frequency, ``x = sum_j a_j (b_j . Q) / (i w - s_j)``;
+otherwise one batched complex solve per frequency. Either is one vectorised pass over all
+frequency points, not a Python loop.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from mountopt.errors import DesignError, did_you_mean
+from mountopt.model.dynamic_stiffness import (
+    constant_rates,
+    deflection_maps,
+    dynamic_stiffness,
+    effective_rates,
+    rate_tables,
+)
+from mountopt.model.system import DOF_LABELS, MOUNT_AXES, MountSystem
+from mountopt.model.validate import check_band
+
+__all__ = [
+    "METHODS",
+    "ForcedResponse",
+    "Harmonic",
+    "frequency_response",
+    "harmonics",
+    "operating_axis",
+]
+
+METHODS = ("auto", "modal", "direct")
+DEFAULT_POINTS = 201
+#: Frequency points per vectorised pass (bounds memory to ~100 MB for 100 mounts).
+CHUNK = 50_000
+#: The state-space route is used only when its eigenvector matrix is this well conditioned
+#: (the error of the expansion grows with it); otherwise the direct solve.
+MODAL_MAX_CONDITION = 1e8
+
+
+@dataclass(frozen=True, eq=False)
+class Harmonic:
+    """One harmonic of the excitation at every operating point: frequencies and load.
+
+    The load is ``sum_e vector_e * scale_e(f)`` over the harmonic's excitations (``parts``).
+    """
+
+    label: str
+    order: float | None
+    frequency_hz: np.ndarray = field(repr=False)  # (N,)
+    parts: tuple[tuple[np.ndarray, np.ndarray], ...] = field(repr=False)  # ((6,), (N,)) each
+    excitations: tuple[str, ...] = ()
+
+    @cached_property
+    def load(self) -> np.ndarray:
+        """``(N, 6)`` complex load about the C.G. at every point."""
+        return sum(scale[:, None] * vec[None, :] for vec, scale in self.parts)
+
+
+def _pick(system: MountSystem, excitation: str | None) -> list[Any]:
+    if not system.excitations:
+        raise DesignError(
+            f"{system.name}: no [[excitations]] in the problem: add one (force/moment, "
+            "order or frequency_hz) for a forced response"
+        )
+    if excitation is None:
+        return list(system.excitations)
+    names = [e.name for e in system.excitations]
+    if excitation not in names:
+        raise DesignError(f"unknown excitation {excitation!r}" + did_you_mean(excitation, names))
+    return [system.excitations[names.index(excitation)]]
+
+
+def operating_axis(
+    system: MountSystem, rpm: Any = None, frequency_hz: Any = None
+) -> tuple[str, tuple[float, float]]:
+    """The axis (``"rpm"`` or ``"frequency_hz"``) and range of a response: the one given,
+    else the problem's ``[operating]`` (rpm first)."""
+    if rpm is not None and frequency_hz is not None:
+        raise DesignError("give an rpm range or a frequency range, not both")
+    if rpm is not None:
+        return "rpm", check_band(rpm, "rpm range")
+    if frequency_hz is not None:
+        return "frequency_hz", check_band(frequency_hz, "frequency range")
+    op = system.operating
+    if op is None:
+        raise DesignError(
+            f"{system.name}: no range: give --rpm LO HI or --frequency LO HI, "
+            "or an [operating] table in the problem file"
+        )
+    if op.rpm is not None:
+        return "rpm", op.rpm
+    return "frequency_hz", op.frequency_hz  # type: ignore[return-value]
+
+
+def harmonics(
+    system: MountSystem, axis: str, values: np.ndarray, excitation: str | None = None
+) -> tuple[list[Harmonic], list[str]]:
+    """The harmonics of the chosen excitations at each operating point, and notes."""
+    chosen = _pick(system, excitation)
+    v = np.asarray(values, dtype=float)
+    cg = system.body.cg
+    notes: list[str] = []
+    if axis == "frequency_hz":
+        parts = tuple((e.load_vector(cg), e.scale(v)) for e in chosen)
+        return [Harmonic("frequency", None, v, parts, tuple(e.name for e in chosen))], notes
+    ordered = [e for e in chosen if e.order is not None]
+    skipped = [e.name for e in chosen if e.order is None]
+    if skipped:
+        notes.append(
+            "not an engine order, so not on an rpm axis: " + ", ".join(skipped) + " (use a "
+            "frequency range)"
+        )
+    if not ordered:
+        raise DesignError(
+            "no engine-order excitation (order = ...) for an rpm axis; use a frequency range"
+        )
+    out = []
+    for order in sorted({e.order for e in ordered}):
+        group = [e for e in ordered if e.order == order]
+        f = order * v / 60.0
+        parts = tuple((e.load_vector(cg), e.scale(f)) for e in group)
+        out.append(Harmonic(f"order {order:g}", order, f, parts, tuple(e.name for e in group)))
+    return out, notes
+
+
+class _Solver:
+    """``x(w)`` for loads at many frequencies, by the state-space expansion or directly."""
+
+    def __init__(self, system: MountSystem, method: str) -> None:
+        if method not in METHODS:
+            raise DesignError(f"unknown response method {method!r}" + did_you_mean(method, METHODS))
+        self.system = system
+        s = system
+        self.maps = np.array(deflection_maps(s.positions, s.orientations, s.body.cg))
+        self.mass = s.mass_matrix()
+        self.method = "direct"
+        if method in ("auto", "modal") and constant_rates(system) and self._decompose():
+            self.method = "modal"
+        if method == "modal" and self.method != "modal":
+            raise DesignError(
+                "the modal (state-space) response needs constant rates: no frequency tables "
+                "and no viscous damper on a flexible support; use method='direct'"
+            )
+
+    def _decompose(self) -> bool:
+        keff = effective_rates(self.system, [0.0])[0]  # k (1 + i eta), in series: K* - i w C
+        kr, ki = dynamic_stiffness(self.maps, keff.real, keff.imag)
+        _, _, c, _ = rate_tables(self.system, [0.0])
+        cv, _ = dynamic_stiffness(self.maps, c, np.zeros_like(c))
+        minv = np.linalg.inv(self.mass)
+        top = np.hstack([np.zeros((6, 6)), np.eye(6)])
+        bottom = np.hstack([-minv @ (kr + 1j * ki), -minv @ cv])
+        lam, vec = np.linalg.eig(np.vstack([top, bottom]))
+        if np.linalg.cond(vec) > MODAL_MAX_CONDITION:
+            return False
+        vinv = np.linalg.inv(vec)
+        self.poles = lam
+        self.out_map = vec[:6]  # x = out_map diag(1/(iw - s)) in_map Q
+        self.in_map = vinv[:, 6:] @ minv
+        return True
+
+    def displacement(self, h: Harmonic) -> np.ndarray:
+        """Complex C.G. motion ``(N, 6)`` of a harmonic at its frequencies."""
+        frequency_hz = h.frequency_hz
+        out = np.empty((frequency_hz.size, 6), dtype=complex)
+        for a in range(0, frequency_hz.size, CHUNK):
+            f = frequency_hz[a : a + CHUNK]
+            w = 2.0 * math.pi * f
+            if self.method == "modal":
+                # sum_e scale_e(f) (b . Q_e): each excitation's modal weights, once
+                coef = sum(
+                    scale[a : a + CHUNK, None] * (self.in_map @ vec)[None, :]
+                    for vec, scale in h.parts
+                )
+                out[a : a + CHUNK] = (
+                    coef / (1j * w[:, None] - self.poles[None, :])
+                ) @ self.out_map.T
+            else:
+                q = h.load[a : a + CHUNK]
+                keff = effective_rates(self.system, f)
+                kr, ki = dynamic_stiffness(self.maps, keff.real, keff.imag)
+                dyn = kr + 1j * ki - (w**2)[:, None, None] * self.mass
+                out[a : a + CHUNK] = np.linalg.solve(dyn, q[:, :, None])[:, :, 0]
+        return out
+
+    def mount_forces(self, frequency_hz: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Complex force of each mount in its own axes, ``(N, n, 3)``."""
+        keff = effective_rates(self.system, frequency_hz)
+        n = self.maps.shape[0]
+        deflection = (x @ self.maps.reshape(3 * n, 6).T).reshape(x.shape[0], n, 3)
+        return keff * deflection
+
+
+def _grid(rng: tuple[float, float], points: int) -> np.ndarray:
+    if isinstance(points, bool) or not isinstance(points, int | np.integer) or points < 2:
+        raise DesignError(f"points must be an integer >= 2, got {points!r}")
+    return np.linspace(rng[0], rng[1], int(points))
+
+
+def frequency_response(
+    system: MountSystem,
+    rpm: Sequence[float] | None = None,
+    frequency_hz: Sequence[float] | None = None,
+    *,
+    points: int = DEFAULT_POINTS,
+    values: Sequence[float] | np.ndarray | None = None,
+    excitation: str | None = None,
+    method: str = "auto",
+    body_points: Mapping[str, Sequence[float]] | None = None,
+) -> ForcedResponse:
+    """The steady-state forced response over an rpm or frequency range.
+
+    Parameters
+    ----------
+    system : MountSystem
+        With ``[[excitations]]`` (and, for the default range, ``[operating]``).
+    rpm, frequency_hz : (lo, hi), optional
+        The range (one of them); default the problem's operating range.
+    points : int
+        Points of the linear grid over the range (default 201).
+    values : array, optional
+        Explicit operating points instead of the linear grid (rpm or Hz, by the axis).
+    excitation : str, optional
+        One excitation by name; default all, acting together.
+    method : {"auto", "modal", "direct"}
+        The solver (see the module docs); ``auto`` takes the state-space expansion where
+        it is exact.
+    body_points : mapping, optional
+        Named points of the body (m, the mounts' axes) whose motion is reported.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> r = frequency_response(load_problem("v6_diesel_idle"), points=31)
+    >>> r.axis, len(r.values), bool(r.rss_mount_force_n.max() > 0)
+    ('rpm', 31, True)
+    """
+    _pick(system, excitation)  # no excitation is the first thing to say
+    axis, rng = operating_axis(system, rpm, frequency_hz)
+    v = _grid(rng, points) if values is None else np.asarray(values, dtype=float).ravel()
+    if v.size == 0 or not np.all(np.isfinite(v)) or np.any(v < 0):
+        raise DesignError("operating points must be finite and not negative")
+    harm, notes = harmonics(system, axis, v, excitation)
+    solver = _Solver(system, method)
+    xs = [solver.displacement(h) for h in harm]
+    forces = [solver.mount_forces(h.frequency_hz, x) for h, x in zip(harm, xs, strict=True)]
+    points_ = {k: tuple(float(c) for c in p) for k, p in (body_points or {}).items()}
+    return ForcedResponse(
+        system, axis, v, tuple(harm), tuple(xs), tuple(forces), solver.method, tuple(notes), points_
+    )
+
+
+def _abs2(z: np.ndarray) -> np.ndarray:
+    """``|z|^2`` without the square root of ``abs``."""
+    return z.real**2 + z.imag**2
+
+
+def _rss(parts: Sequence[np.ndarray]) -> np.ndarray:
+    """Root-sum-square over harmonics of squared magnitudes (same shapes)."""
+    return np.sqrt(sum(_abs2(p) for p in parts))
+
+
+@dataclass(frozen=True, eq=False)
+class ForcedResponse:
+    """The steady-state response at every operating point (see :func:`frequency_response`).
+
+    Arrays are per harmonic (``harmonics[h]``): C.G. motion ``x[h]`` ``(N, 6)`` and mount
+    forces in local axes ``mount_forces_local[h]`` ``(N, n, 3)``, complex amplitudes. The
+    measures below combine harmonics by root-sum-square.
+    """
+
+    system: MountSystem = field(repr=False)
+    axis: str
+    values: np.ndarray = field(repr=False)
+    harmonics: tuple[Harmonic, ...] = field(repr=False)
+    x: tuple[np.ndarray, ...] = field(repr=False)
+    mount_forces_local: tuple[np.ndarray, ...] = field(repr=False)
+    method: str = "direct"
+    notes: tuple[str, ...] = ()
+    body_points: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
+
+    # --- forces ------------------------------------------------------------------------
+    @cached_property
+    def _rotations(self) -> np.ndarray:
+        from mountopt.model.assembly import rotation_matrix
+
+        return np.array([rotation_matrix(np.asarray(m.orientation)) for m in self.system.mounts])
+
+    @cached_property
+    def mount_forces_body(self) -> tuple[np.ndarray, ...]:
+        """Per harmonic: each mount's force in body axes ``R_i F_i``, ``(N, n, 3)``."""
+        return tuple(np.einsum("nab,Nnb->Nna", self._rotations, f) for f in self.mount_forces_local)
+
+    @property
+    def rss_mount_force_n(self) -> np.ndarray:
+        """``sqrt(sum_i |F_i|^2)`` over all mounts (and harmonics), N."""
+        return np.sqrt(sum(_abs2(f).sum(axis=(1, 2)) for f in self.mount_forces_local))
+
+    @cached_property
+    def support_force(self) -> tuple[np.ndarray, ...]:
+        """Per harmonic: the resultant force the mounts put on the support, body axes."""
+        return tuple(f.sum(axis=1) for f in self.mount_forces_body)
+
+    @cached_property
+    def support_moment(self) -> tuple[np.ndarray, ...]:
+        """Per harmonic: the resultant moment about the C.G. (N m), body axes."""
+        arms = self.system.positions - np.asarray(self.system.body.cg)
+        return tuple(np.cross(arms[None], f).sum(axis=1) for f in self.mount_forces_body)
+
+    @property
+    def total_force_n(self) -> np.ndarray:
+        """Magnitude of the resultant support force (RSS over harmonics), N."""
+        return np.sqrt(sum(_abs2(f).sum(axis=1) for f in self.support_force))
+
+    @property
+    def total_moment_nm(self) -> np.ndarray:
+        return np.sqrt(sum(_abs2(m).sum(axis=1) for m in self.support_moment))
+
+    @property
+    def applied_force_n(self) -> np.ndarray:
+        return np.sqrt(sum(_abs2(h.load[:, :3]).sum(axis=1) for h in self.harmonics))
+
+    @property
+    def applied_moment_nm(self) -> np.ndarray:
+        return np.sqrt(sum(_abs2(h.load[:, 3:]).sum(axis=1) for h in self.harmonics))
+
+    @property
+    def transmissibility(self) -> np.ndarray:
+        """Transmitted over applied: force over force where a force is applied, else moment
+        over moment (NaN where nothing is applied)."""
+        fa, ma = self.applied_force_n, self.applied_moment_nm
+        with np.errstate(invalid="ignore", divide="ignore"):
+            by_force = self.total_force_n / fa
+            by_moment = self.total_moment_nm / ma
+        return np.where(fa > 0, by_force, np.where(ma > 0, by_moment, np.nan))
+
+    @property
+    def isolation_db(self) -> np.ndarray:
+        """``-20 log10(transmissibility)``: positive where the mounts isolate."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return -20.0 * np.log10(self.transmissibility)
+
+    @property
+    def mount_forces(self) -> pd.DataFrame:
+        """Force magnitude of every mount and local axis (N), one row per operating point."""
+        n = len(self.system.mounts)
+        mag = _rss(self.mount_forces_local).reshape(len(self.values), n * 3)
+        cols = pd.MultiIndex.from_product(
+            [self.system.mount_names, MOUNT_AXES], names=["mount", "axis"]
+        )
+        return pd.DataFrame(mag, index=self._index(), columns=cols)
+
+    # --- motion --------------------------------------------------------------------------
+    def cg(self, kind: str = "acceleration") -> pd.DataFrame:
+        """C.G. motion magnitudes per DOF: ``displacement`` (m, rad), ``velocity`` or
+        ``acceleration`` (m/s^2, rad/s^2)."""
+        power = {"displacement": 0, "velocity": 1, "acceleration": 2}
+        if kind not in power:
+            raise DesignError(f"unknown motion {kind!r}" + did_you_mean(kind, power))
+        parts = [
+            x * (2 * math.pi * h.frequency_hz[:, None]) ** power[kind]
+            for h, x in zip(self.harmonics, self.x, strict=True)
+        ]
+        return pd.DataFrame(_rss(parts), index=self._index(), columns=list(DOF_LABELS))
+
+    def point(self, where: str | Sequence[float], kind: str = "acceleration") -> pd.DataFrame:
+        """Motion magnitudes (x, y, z) of a body point (by name or coordinates)."""
+        from mountopt.model.assembly import mount_transform
+
+        p = self.body_points[where] if isinstance(where, str) else tuple(where)
+        t = mount_transform(np.asarray(p, dtype=float) - np.asarray(self.system.body.cg))
+        power = {"displacement": 0, "velocity": 1, "acceleration": 2}[kind]
+        parts = [
+            (x @ t.T) * (2 * math.pi * h.frequency_hz[:, None]) ** power
+            for h, x in zip(self.harmonics, self.x, strict=True)
+        ]
+        return pd.DataFrame(_rss(parts), index=self._index(), columns=["x", "y", "z"])
+
+    # --- tables ----------------------------------------------------------------------------
+    def _index(self) -> pd.Index:
+        return pd.Index(self.values, name=self.axis)
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per operating point: frequencies, force measures, every mount's forces."""
+        df = pd.DataFrame(index=self._index())
+        for h in self.harmonics:
+            name = (
+                "frequency_hz"
+                if len(self.harmonics) == 1
+                else f"frequency_hz_{h.label.replace(' ', '_')}"
+            )
+            df[name] = h.frequency_hz
+        df["rss_mount_force_n"] = self.rss_mount_force_n
+        df["total_force_n"] = self.total_force_n
+        df["total_moment_nm"] = self.total_moment_nm
+        df["transmissibility"] = self.transmissibility
+        df["isolation_db"] = self.isolation_db
+        acc = self.cg("acceleration")
+        for d in DOF_LABELS:
+            df[f"cg_acceleration_{d}"] = acc[d]
+        for name in self.body_points:
+            pt = self.point(name)
+            for c in ("x", "y", "z"):
+                df[f"{name}_acceleration_{c}"] = pt[c]
+        forces = self.mount_forces
+        for (mount, ax), col in forces.items():
+            df[f"{mount}.{ax}_n"] = col
+        return df
+
+    def peak(self, measure: str = "rss_mount_force_n") -> tuple[float, float]:
+        """``(largest value, operating point where it occurs)`` of a measure."""
+        values = np.asarray(getattr(self, measure), dtype=float)
+        k = int(np.nanargmax(values))
+        return float(values[k]), float(self.values[k])
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the operating points, the measures and each mount's forces."""
+        first = self.harmonics[0]
+        forces = self.mount_forces
+        out: dict[str, Any] = {
+            "system": self.system.name,
+            "axis": self.axis,
+            self.axis: self.values.tolist(),
+            "frequency_hz": first.frequency_hz.tolist(),
+            "harmonics": [
+                {
+                    "label": h.label,
+                    "order": h.order,
+                    "excitations": list(h.excitations),
+                    "frequency_hz": h.frequency_hz.tolist(),
+                }
+                for h in self.harmonics
+            ],
+            "rss_mount_force_n": self.rss_mount_force_n.tolist(),
+            "total_force_n": self.total_force_n.tolist(),
+            "total_moment_nm": self.total_moment_nm.tolist(),
+            "transmissibility": [None if math.isnan(v) else v for v in self.transmissibility],
+            "mount_forces": {
+                m: {a: forces[(m, a)].tolist() for a in MOUNT_AXES} for m in self.system.mount_names
+            },
+            "peak_rss_mount_force_n": self.peak()[0],
+            "peak_at": self.peak()[1],
+            "method": self.method,
+            "notes": list(self.notes),
+        }
+        return out

@@ -1,0 +1,297 @@
+"""Time response (state space, scipy): run-ups and run-downs through resonances, and shocks.
+
+The time model is ``M x'' + C x' + K x = Q(t)`` with the mounts' rates and damping frozen at
+one reference frequency ``f_ref``: structural damping becomes the equivalent viscous damping
+``c = eta k / (2 pi f_ref)`` per mount axis (as Nastran's W3/W4 do), and frequency tables are
+read at ``f_ref``. Harmonic steady state at ``f_ref`` then equals the frequency response
+exactly; away from ``f_ref`` the structural part of the damping scales with ``f / f_ref``.
+Default ``f_ref``: the middle of a run-up's excitation frequencies, or the lowest natural
+frequency for a shock. Viscous damping (``damping``) is exact at every frequency.
+Flexible supports in series are frozen at ``f_ref`` too (their rate, not a state).
+
+Each mount's force in its own axes is ``k (D_i x) + c (D_i x')``; the run is integrated by
+:func:`scipy.signal.lsim` (exact for inputs linear between samples).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from mountopt.errors import DesignError
+from mountopt.model.dynamic_stiffness import deflection_maps, dynamic_stiffness, effective_rates
+from mountopt.model.eigen import Modes
+from mountopt.model.system import MOUNT_AXES, MountSystem
+from mountopt.model.validate import nonnegative
+
+__all__ = ["SAMPLES_PER_PERIOD", "TimeResponse", "run_up", "shock", "time_model"]
+
+#: Time steps per period of the highest frequency in the run (excitation or mode).
+SAMPLES_PER_PERIOD = 40
+
+
+@dataclass(frozen=True, eq=False)
+class TimeModel:
+    """``M``, ``C``, ``K`` frozen at ``reference_hz``, and each mount's ``k``, ``c``."""
+
+    system: MountSystem
+    reference_hz: float
+    mass: np.ndarray
+    damping: np.ndarray
+    stiffness: np.ndarray
+    maps: np.ndarray  # (n, 3, 6)
+    k: np.ndarray  # (n, 3)
+    c: np.ndarray  # (n, 3)
+
+    def state_space(self) -> Any:
+        import scipy.signal
+
+        minv = np.linalg.inv(self.mass)
+        a = np.block(
+            [[np.zeros((6, 6)), np.eye(6)], [-minv @ self.stiffness, -minv @ self.damping]]
+        )
+        b = np.vstack([np.zeros((6, 6)), minv])
+        c = np.eye(12)
+        return scipy.signal.StateSpace(a, b, c, np.zeros((12, 6)))
+
+
+def time_model(system: MountSystem, reference_hz: float) -> TimeModel:
+    """The linear time model at ``reference_hz`` (see the module docs)."""
+    f_ref = nonnegative("reference frequency (Hz)", reference_hz, positive=True)
+    s = system
+    maps = np.array(deflection_maps(s.positions, s.orientations, s.body.cg))
+    keff = effective_rates(system, [f_ref])[0]  # k (1 + i eta) + i w c, in series
+    w = 2.0 * math.pi * f_ref
+    k = keff.real
+    c = keff.imag / w  # equivalent viscous: eta k / w, plus the viscous c itself
+    kr, _ = dynamic_stiffness(maps, k, np.zeros_like(k))
+    cr, _ = dynamic_stiffness(maps, c, np.zeros_like(c))
+    return TimeModel(system, f_ref, s.mass_matrix(), cr, kr, maps, k, c)
+
+
+@dataclass(frozen=True, eq=False)
+class TimeResponse:
+    """A time history: C.G. motion, each mount's force (local axes) and their peaks."""
+
+    system: MountSystem = field(repr=False)
+    kind: str
+    time_s: np.ndarray = field(repr=False)
+    x: np.ndarray = field(repr=False)  # (T, 6)
+    v: np.ndarray = field(repr=False)  # (T, 6)
+    mount_forces_local: np.ndarray = field(repr=False)  # (T, n, 3)
+    reference_hz: float
+    rpm: np.ndarray | None = field(default=None, repr=False)
+    assumptions: str = ""
+
+    @property
+    def rss_mount_force_n(self) -> np.ndarray:
+        return np.sqrt(np.sum(self.mount_forces_local**2, axis=(1, 2)))
+
+    @property
+    def total_force_n(self) -> np.ndarray:
+        from mountopt.model.assembly import rotation_matrix
+
+        rot = np.array([rotation_matrix(np.asarray(m.orientation)) for m in self.system.mounts])
+        body = np.einsum("nab,Tnb->Tna", rot, self.mount_forces_local)
+        return np.linalg.norm(body.sum(axis=1), axis=1)
+
+    @property
+    def peaks(self) -> pd.DataFrame:
+        """Per mount and axis: the largest ``|force|`` (N) and when (s) it occurs."""
+        rows = []
+        for i, name in enumerate(self.system.mount_names):
+            for a, axis in enumerate(MOUNT_AXES):
+                f = np.abs(self.mount_forces_local[:, i, a])
+                k = int(np.argmax(f))
+                rows.append(
+                    {
+                        "mount": name,
+                        "axis": axis,
+                        "peak_n": float(f[k]),
+                        "time_s": float(self.time_s[k]),
+                    }
+                )
+        return pd.DataFrame(rows)
+
+    def peak(self) -> tuple[float, float]:
+        """``(largest RSS mount force, time)``."""
+        r = self.rss_mount_force_n
+        k = int(np.argmax(r))
+        return float(r[k]), float(self.time_s[k])
+
+    def to_frame(self) -> pd.DataFrame:
+        df = pd.DataFrame({"time_s": self.time_s})
+        if self.rpm is not None:
+            df["rpm"] = self.rpm
+        df["rss_mount_force_n"] = self.rss_mount_force_n
+        df["total_force_n"] = self.total_force_n
+        for i, name in enumerate(self.system.mount_names):
+            for a, axis in enumerate(MOUNT_AXES):
+                df[f"{name}.{axis}_n"] = self.mount_forces_local[:, i, a]
+        return df
+
+    def to_dict(self) -> dict[str, Any]:
+        peak, at = self.peak()
+        return {
+            "system": self.system.name,
+            "kind": self.kind,
+            "reference_hz": self.reference_hz,
+            "assumptions": self.assumptions,
+            "samples": int(self.time_s.size),
+            "duration_s": float(self.time_s[-1]),
+            "peak_rss_mount_force_n": peak,
+            "peak_time_s": at,
+            "peak_rpm": None if self.rpm is None else float(np.interp(at, self.time_s, self.rpm)),
+            "mount_force_peaks": self.peaks.to_dict(orient="records"),
+        }
+
+
+def _simulate(
+    model: TimeModel, t: np.ndarray, load: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    import scipy.signal
+
+    _, y, _ = scipy.signal.lsim(model.state_space(), load, t)
+    y = np.atleast_2d(y)
+    x, v = y[:, :6], y[:, 6:]
+    d = np.einsum("naj,Tj->Tna", model.maps, x)
+    dv = np.einsum("naj,Tj->Tna", model.maps, v)
+    return x, v, model.k * d + model.c * dv
+
+
+def _steps(highest_hz: float, duration_s: float, samples_per_period: int) -> np.ndarray:
+    n = math.ceil(duration_s * highest_hz * samples_per_period) + 1
+    if n > 20_000_000:
+        raise DesignError(f"{n} time steps: shorten the run or lower samples_per_period")
+    return np.linspace(0.0, duration_s, max(n, 2))
+
+
+def _describe(model: TimeModel) -> str:
+    return (
+        f"rates and damping frozen at {model.reference_hz:.4g} Hz; structural damping as "
+        "equivalent viscous eta k / (2 pi f_ref); exact at f_ref"
+    )
+
+
+def run_up(
+    system: MountSystem,
+    rpm: Sequence[float],
+    *,
+    duration_s: float | None = None,
+    ramp_rpm_per_s: float | None = None,
+    excitation: str | None = None,
+    reference_hz: float | None = None,
+    samples_per_period: int = SAMPLES_PER_PERIOD,
+) -> TimeResponse:
+    """A run-up (or run-down) from ``rpm[0]`` to ``rpm[1]`` at a constant ramp.
+
+    Give ``duration_s`` or ``ramp_rpm_per_s``. Every engine-order excitation acts with its
+    phase ``2 pi order / 60 * integral(rpm dt)`` and its amplitude law. ``rpm[0] == rpm[1]``
+    holds a constant speed (a steady-state run).
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> r = run_up(load_problem("v6_diesel_idle"), (600, 750), duration_s=2.0)
+    >>> r.kind, bool(r.peak()[0] > 0)
+    ('run-up', True)
+    """
+    from mountopt.analysis.response import _pick
+
+    try:
+        r0, r1 = (float(v) for v in rpm)
+    except (TypeError, ValueError):
+        raise DesignError(f"rpm must be two numbers START END, got {rpm!r}") from None
+    if not (math.isfinite(r0) and math.isfinite(r1)) or r0 < 0 or r1 < 0:
+        raise DesignError(f"rpm must be finite and not negative, got {r0:g} {r1:g}")
+    if (duration_s is None) == (ramp_rpm_per_s is None):
+        raise DesignError("give the run's duration_s or its ramp_rpm_per_s (one of them)")
+    if duration_s is None:
+        ramp = nonnegative("ramp (rpm/s)", ramp_rpm_per_s, positive=True)
+        if r0 == r1:
+            raise DesignError("a constant speed needs duration_s, not a ramp")
+        duration_s = abs(r1 - r0) / ramp
+    duration = nonnegative("duration (s)", duration_s, positive=True)
+    chosen = [e for e in _pick(system, excitation) if e.order is not None]
+    if not chosen:
+        raise DesignError("a run-up needs an engine-order excitation (order = ...)")
+    orders = [e.order for e in chosen]
+    f_exc = max(orders) * max(r0, r1) / 60.0
+    if reference_hz is None:
+        reference_hz = float(np.mean(orders)) * 0.5 * (r0 + r1) / 60.0 or 1.0
+    model = time_model(system, reference_hz)
+    f_top = max(f_exc, float(Modes.of(model.stiffness, model.mass).frequencies_hz.max()))
+    t = _steps(f_top, duration, samples_per_period)
+    rpm_t = r0 + (r1 - r0) * t / duration
+    revs = (r0 * t + 0.5 * (r1 - r0) * t**2 / duration) / 60.0  # integral of rpm/60
+    load = np.zeros((t.size, 6))
+    cg = system.body.cg
+    for e in chosen:
+        phase = 2.0 * math.pi * e.order * revs
+        amp = e.scale(e.order * rpm_t / 60.0)
+        load += np.real(e.load_vector(cg)[None, :] * np.exp(1j * phase)[:, None]) * amp[:, None]
+    x, v, forces = _simulate(model, t, load)
+    kind = "steady" if r0 == r1 else ("run-up" if r1 > r0 else "run-down")
+    return TimeResponse(system, kind, t, x, v, forces, model.reference_hz, rpm_t, _describe(model))
+
+
+def shock(
+    system: MountSystem,
+    *,
+    force: Sequence[float] = (0.0, 0.0, 0.0),
+    moment: Sequence[float] = (0.0, 0.0, 0.0),
+    point: Sequence[float] | None = None,
+    base_acceleration: Sequence[float] | None = None,
+    duration_ms: float = 10.0,
+    record_s: float | None = None,
+    reference_hz: float | None = None,
+    samples_per_period: int = SAMPLES_PER_PERIOD,
+) -> TimeResponse:
+    """A half-sine shock: a force/moment pulse on the body, or a base acceleration pulse.
+
+    ``force`` (N) at ``point`` and ``moment`` (N m) are the pulse's peak; or
+    ``base_acceleration`` (m/s^2, body axes) is the peak translation acceleration of the
+    support (the mounts' forces then come from the body's motion relative to it). The pulse
+    lasts ``duration_ms``; the record ``record_s`` (default: the pulse plus ten periods of the
+    lowest mode).
+    """
+    from mountopt.model.assembly import mount_transform
+
+    dur = nonnegative("shock duration (ms)", duration_ms, positive=True) / 1e3
+    modes = Modes.of(system.stiffness_matrix(), system.mass_matrix())
+    f_low = float(modes.frequencies_hz.min())
+    model = time_model(system, reference_hz or f_low)
+    f_top = max(float(modes.frequencies_hz.max()), 1.0 / dur)
+    record = record_s if record_s is not None else dur + 10.0 / max(f_low, 1e-3)
+    t = _steps(f_top, nonnegative("record (s)", record, positive=True), samples_per_period)
+    pulse = np.where(t <= dur, np.sin(math.pi * t / dur), 0.0)
+    if base_acceleration is not None:
+        if any(force) or any(moment):
+            raise DesignError("a shock is a force pulse or a base pulse, not both")
+        a = np.asarray(base_acceleration, dtype=float)
+        if a.shape != (3,) or not np.all(np.isfinite(a)) or not a.any():
+            raise DesignError(
+                f"base_acceleration must be a non-zero 3-vector, got {base_acceleration!r}"
+            )
+        # relative coordinates y = x - [I; 0] u_base: M y'' + C y' + K y = -M [I; 0] a(t)
+        q = -(model.mass @ np.concatenate([a, np.zeros(3)]))
+        kind = "base shock"
+    else:
+        f = np.asarray(force, dtype=float)
+        m = np.asarray(moment, dtype=float)
+        if point is not None:
+            m = (
+                m
+                + (mount_transform(np.asarray(point, float) - np.asarray(system.body.cg)).T @ f)[3:]
+            )
+        q = np.concatenate([f, m])
+        if not np.any(q) or not np.all(np.isfinite(q)):
+            raise DesignError("a force shock needs a finite, non-zero force or moment")
+        kind = "force shock"
+    x, v, forces = _simulate(model, t, pulse[:, None] * q[None, :])
+    return TimeResponse(system, kind, t, x, v, forces, model.reference_hz, None, _describe(model))
