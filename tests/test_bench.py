@@ -16,18 +16,21 @@ def test_quick_benchmark(tmp_path, capsys):
     opt = df[df["part"] == "optimizers"]
     ours = opt[opt["method"].str.startswith("mountopt")]
     base = opt[opt["method"].str.startswith("scipy")]
-    assert set(opt["case"].str[:2]) == {"1.", "2.", "3.", "4."}
+    assert set(opt["case"].str[:2]) == {"1.", "2.", "3.", "4.", "9."}
     assert (ours["success_rate"] == 1.0).all()
     for case, grp in opt.groupby("case"):
         best_ours = grp[grp["method"].str.startswith("mountopt")]["best_objective"].min()
         best_base = grp[grp["method"].str.startswith("scipy")]["best_objective"].min()
         # same or better redesign than the baseline (1e-6: both stop at their tolerances)
         assert best_ours <= best_base * (1 + 1e-6) + 1e-9, case
-    assert (ours["best_n_in_band"][~ours["case"].str.startswith("3.")] == 0).all()
-    assert len(base) == 4
+    clearing = ~ours["case"].str[:2].isin(["3.", "9."])  # the penalty and the force optimum
+    assert (ours["best_n_in_band"][clearing] == 0).all()  # keep frequencies in the band
+    assert len(base) == 5
     sweep = df[df["part"] == "sweep"]
     assert (sweep["success_rate"] == 1.0).all()
     tp = df[df["part"] == "throughput"]
     assert tp["agrees"].astype(str).str.lower().eq("true").all()
+    resp = df[df["part"] == "response"]
+    assert len(resp) == 3 and resp["agrees"].astype(str).str.lower().eq("true").all()
     # refuses to overwrite
     assert main(["bench", "--quick", "--out", str(out), "--cases", "6"]) == 2

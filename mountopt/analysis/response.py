@@ -80,7 +80,7 @@ class Harmonic:
         return sum(scale[:, None] * vec[None, :] for vec, scale in self.parts)
 
 
-def _pick(system: MountSystem, excitation: str | None) -> list[Any]:
+def chosen_excitations(system: MountSystem, excitation: str | None) -> list[Any]:
     if not system.excitations:
         raise DesignError(
             f"{system.name}: no [[excitations]] in the problem: add one (force/moment, "
@@ -120,7 +120,7 @@ def harmonics(
     system: MountSystem, axis: str, values: np.ndarray, excitation: str | None = None
 ) -> tuple[list[Harmonic], list[str]]:
     """The harmonics of the chosen excitations at each operating point, and notes."""
-    chosen = _pick(system, excitation)
+    chosen = chosen_excitations(system, excitation)
     v = np.asarray(values, dtype=float)
     cg = system.body.cg
     notes: list[str] = []
@@ -259,7 +259,7 @@ def frequency_response(
     >>> r.axis, len(r.values), bool(r.rss_mount_force_n.max() > 0)
     ('rpm', 31, True)
     """
-    _pick(system, excitation)  # no excitation is the first thing to say
+    chosen_excitations(system, excitation)  # no excitation is the first thing to say
     axis, rng = operating_axis(system, rpm, frequency_hz)
     v = _grid(rng, points) if values is None else np.asarray(values, dtype=float).ravel()
     if v.size == 0 or not np.all(np.isfinite(v)) or np.any(v < 0):

@@ -201,7 +201,7 @@ def run_up(
     >>> r.kind, bool(r.peak()[0] > 0)
     ('run-up', True)
     """
-    from mountopt.analysis.response import _pick
+    from mountopt.analysis.response import chosen_excitations
 
     try:
         r0, r1 = (float(v) for v in rpm)
@@ -217,7 +217,7 @@ def run_up(
             raise DesignError("a constant speed needs duration_s, not a ramp")
         duration_s = abs(r1 - r0) / ramp
     duration = nonnegative("duration (s)", duration_s, positive=True)
-    chosen = [e for e in _pick(system, excitation) if e.order is not None]
+    chosen = [e for e in chosen_excitations(system, excitation) if e.order is not None]
     if not chosen:
         raise DesignError("a run-up needs an engine-order excitation (order = ...)")
     orders = [e.order for e in chosen]

@@ -23,7 +23,7 @@ from mountopt.model.design import DesignSpace
 from mountopt.optimize.criterion import CLEARANCE_GUARD_HZ
 from mountopt.optimize.penalties import band_penalty, size_penalty
 
-__all__ = ["BaselineResult", "ScipyRedesign"]
+__all__ = ["BaselineResult", "ScipyForceRedesign", "ScipyRedesign"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -126,3 +126,57 @@ class ScipyRedesign:
             return a * F + b * float(size_penalty(E))
 
         return self._timed(lambda: scipy.optimize.minimize(P, E0, method="BFGS"))
+
+
+class ScipyForceRedesign:
+    """The force redesign with scipy SLSQP: minimise the peak squared measure over the same
+    NLP grid (an epigraph ``z``), ``sum E^2 <= max_size``; the response at each evaluation is
+    the numpy batched solve, gradients by finite differences."""
+
+    def __init__(self, problem: Any) -> None:
+        from mountopt.optimize.response_block import measure_values
+
+        self.problem = problem
+        self.space = problem.space
+        self.settings = problem.response_settings()
+        self._measure_values = measure_values
+        self.evaluations = 0
+        m0 = self._measures(np.zeros(self.space.size))
+        self.scale = float(m0.max())
+
+    def _measures(self, E: np.ndarray) -> np.ndarray:
+        from mountopt.analysis.response import frequency_response
+
+        self.evaluations += 1
+        s = self.settings
+        r = frequency_response(
+            self.space.system_at(E), values=s.values, excitation=s.excitation, **{s.axis: s.range}
+        )
+        return self._measure_values(r, s)
+
+    def solve(self, E0: np.ndarray, maxiter: int = 300) -> BaselineResult:
+        n = self.space.size
+        limit = float(self.problem.max_size)
+        bounds = [
+            (None if math.isinf(lo) else lo, None if math.isinf(hi) else hi)
+            for lo, hi in zip(self.space.lower, self.space.upper, strict=True)
+        ] + [(0.0, None)]
+        z0 = float(self._measures(E0).max()) / self.scale * 1.001
+        cons = [
+            {"type": "ineq", "fun": lambda v: v[n] - self._measures(v[:n]) / self.scale},
+            {"type": "ineq", "fun": lambda v: limit - float(v[:n] @ v[:n])},
+        ]
+        self.evaluations = 0
+        t0 = time.perf_counter()
+        res = scipy.optimize.minimize(
+            lambda v: v[n],
+            np.concatenate([E0, [z0]]),
+            method="SLSQP",
+            bounds=bounds,
+            constraints=cons,
+            options={"maxiter": maxiter},
+        )
+        dt = time.perf_counter() - t0
+        return BaselineResult(
+            res.x[:n], bool(res.success), str(res.message), int(res.nit), self.evaluations, 0, dt
+        )

@@ -72,12 +72,9 @@ class Method:
 
 
 def _largest(space: Any, E: np.ndarray) -> dict[str, float]:
-    groups = space.groups_of()
-    out = {}
-    for g in ("position", "stiffness", "orientation"):
-        mask = groups == g
-        out[g] = float(np.abs(E[mask] * space.scale_vector[mask]).max()) if mask.any() else 0.0
-    return out
+    """Largest change per group, 0 for groups not varied (the table's three columns)."""
+    largest = space.largest_changes(E)
+    return {g: largest.get(g, 0.0) for g in ("position", "stiffness", "orientation")}
 
 
 def _verify(
@@ -358,7 +355,91 @@ def case_response(points: int) -> list[dict[str, Any]]:
     return rows
 
 
-CASES = ("1", "2", "3", "4", "5", "6", "7", "8")
+def case_force(
+    n_starts: int, seed: int, forms: Sequence[str] = ("lifted", "symbolic")
+) -> list[Method]:
+    """9: the force redesign (peak RSS mount force over idle, S limited to the clear-band
+    redesign's), mountopt lifted and symbolic against SLSQP with finite differences, from the
+    same starts; every answer checked on the fine grid."""
+    from mountopt.bench.baseline import ScipyForceRedesign
+    from mountopt.io.problem_file import load_problem
+    from mountopt.optimize.problem import RedesignProblem
+    from mountopt.optimize.response_block import measure_values, statistic_of
+    from mountopt.optimize.solver import Redesign, SolverOptions, start_points
+
+    idle = load_problem("v6_diesel_idle")
+    clear = Redesign(RedesignProblem(idle, BAND, variant="clear-band")).solve(starts=5)
+    limit = float(np.sum(clear.E**2))
+    problem = RedesignProblem(idle, variant="force", max_size=limit)
+    starts = start_points(problem.space, n_starts, seed)
+    settings = problem.response_settings()
+    name = f"9. force redesign, peak RSS over idle, S <= {limit:.3f}"
+
+    def fine_peak(E: np.ndarray) -> float:
+        from mountopt.optimize.check import CheckedDesign
+
+        d = CheckedDesign(problem.space, E, settings)
+        r = d.response(settings)
+        return statistic_of(measure_values(r, settings), r.values, "peak")
+
+    def in_band(E: np.ndarray) -> int:
+        from mountopt.analysis.modal import natural_frequencies
+        from mountopt.optimize.penalties import count_in_band
+
+        return int(count_in_band(natural_frequencies(problem.space.system_at(E)), *BAND))
+
+    out = []
+    for form in forms:
+        t0 = time.perf_counter()
+        redesign = Redesign(problem, options=SolverOptions(response_form=form))
+        build = time.perf_counter() - t0
+        m = Method(
+            name, f"mountopt (IPOPT, {form} response)", problem.space.size, 1, build_time_s=build
+        )
+        for E0 in starts:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                r = redesign.solve(start_designs=E0[None], raise_on_failure=False)
+            row = r.starts.iloc[0]
+            ok = bool(r.success and float(np.sum(r.E**2)) <= limit * (1 + 1e-6))
+            m.solves.append(
+                {
+                    "success": ok,
+                    # everything the user waits for: IPOPT, the fine-grid checks, refinements
+                    "time_s": r.stats.total_time_s,
+                    "evaluations": int(row["evaluations"]),
+                    "iterations": int(r.starts["iterations"].sum()),
+                    "objective": fine_peak(r.E),
+                    "F": 0.0,
+                    "n_in_band": in_band(r.E),
+                    **_largest(problem.space, r.E),
+                }
+            )
+        out.append(m)
+    base = ScipyForceRedesign(problem)
+    m = Method(name, "scipy SLSQP, finite differences", problem.space.size + 1, 1)
+    for E0 in starts:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = base.solve(E0)
+        ok = bool(r.success and float(r.E @ r.E) <= limit * (1 + 1e-6))
+        m.solves.append(
+            {
+                "success": ok,
+                "time_s": r.solve_time_s,
+                "evaluations": r.evaluations,
+                "iterations": r.iterations,
+                "objective": fine_peak(r.E),
+                "F": 0.0,
+                "n_in_band": in_band(r.E),
+                **_largest(problem.space, r.E),
+            }
+        )
+    out.append(m)
+    return out
+
+
+CASES = ("1", "2", "3", "4", "5", "6", "7", "8", "9")
 
 
 def run_benchmark(
@@ -404,6 +485,12 @@ def run_benchmark(
             2 if quick else n,
             seed,
             robust=0.10,
+        )
+    if "9" in cases:
+        log("case 9: force redesign")
+        # the symbolic form's build takes ~25 s: the full run measures it, --quick does not
+        methods += case_force(
+            2 if quick else 10, seed, ("lifted",) if quick else ("lifted", "symbolic")
         )
     opt = pd.DataFrame([m.row() for m in methods])
     if not opt.empty:

@@ -45,19 +45,25 @@ def format_result(result) -> str:
         f"status: {result.status} ({'success' if result.success else 'NOT a success'}): "
         + result.message,
     ]
-    fr = result.frequencies
+    f0, f1 = result.initial_frequencies_hz, result.frequencies_hz
+    band = problem.band
+
+    def flag(f: float) -> str:
+        return "in band" if band is not None and band[0] < f < band[1] else ""
+
     rows = pd.DataFrame(
         {
-            "initial (Hz)": fr["initial_hz"].map(lambda v: f"{v:.2f}"),
-            "": fr["initial_in_band"].map(lambda b: "in band" if b else ""),
-            "final (Hz)": fr["final_hz"].map(lambda v: f"{v:.3f}"),
-            " ": fr["final_in_band"].map(lambda b: "in band" if b else ""),
-        }
+            "initial (Hz)": [f"{v:.2f}" for v in f0],
+            "": [flag(v) for v in f0],
+            "final (Hz)": [f"{v:.3f}" for v in f1],
+            " ": [flag(v) for v in f1],
+        },
+        index=pd.Index(range(1, 7), name="mode"),
     )
     out += [heading("Natural frequencies (final: checked with eigh)"), rows.to_string()]
+    penalty = f"band penalty F: {result.initial_F:.4g} -> {result.F:.4g}    " if band else ""
     out.append(
-        f"\nband penalty F: {result.initial_F:.4g} -> {result.F:.4g}    "
-        f"size of change S: {result.S:.4g}"
+        f"\n{penalty}size of change S: {result.S:.4g}"
         + (
             f"    P = a F + b S = {result.P:.4g} "
             f"(a={problem.weights[0]:g}, b={problem.weights[1]:g})"
@@ -65,6 +71,21 @@ def format_result(result) -> str:
             else ""
         )
     )
+    r = result.response
+    if r is not None:
+        unit = "rpm" if r.axis == "rpm" else "Hz"
+        lo, hi = problem.response_settings().range
+        rss = f"peak RSS mount force {r.initial_peak_force_n:.4g} -> {r.peak_force_n:.4g} N"
+        line = f"{rss} at {r.peak_at:g} {unit}"
+        if r.label != "peak RSS mount force":
+            line = f"{r.label}: {r.initial_value:.4g} -> {r.value:.4g} {r.unit}; {line}"
+        how = (
+            f"checked on {r.fine_points} points; NLP grid {r.nlp_points} points, "
+            f"{r.refinements} refinements"
+            if r.in_nlp
+            else f"forced response of the problem's excitations, {r.fine_points} points"
+        )
+        out.append(f"{line} over {lo:g}-{hi:g} {unit} ({how})")
     shown_change = {
         "position": lambda v: f"{v * 1e3:.1f} mm",
         "stiffness": lambda v: f"{100 * v:.2f} %",

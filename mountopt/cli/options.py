@@ -48,16 +48,17 @@ def add_problem_arguments(p: argparse.ArgumentParser, *, variant: bool = True) -
         "--band",
         nargs=2,
         type=float,
-        required=True,
         metavar=("LO", "HI"),
-        help="undesirable band in Hz, e.g. 9 13.5",
+        help="undesirable band in Hz, e.g. 9 13.5 (needed by penalty and clear-band; "
+        "with force: clear it too)",
     )
     if variant:
         p.add_argument(
             "--variant",
             default="penalty",
-            help="penalty (the paper's a F + b S) or clear-band "
-            "(smallest change with every frequency outside the band); default penalty",
+            help="penalty (the paper's a F + b S), clear-band (smallest change with every "
+            "frequency outside the band) or force (least transmitted force over the operating "
+            "range); default penalty",
         )
     p.add_argument(
         "--vary",
@@ -133,7 +134,44 @@ def add_problem_arguments(p: argparse.ArgumentParser, *, variant: bool = True) -
         "(default 1 for optimize, 5 per point for sweep)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
+    p.add_argument(
+        "--max-size",
+        type=float,
+        metavar="S",
+        help="limit on the size of change S (sum E^2, the clear-band objective's measure)",
+    )
+    add_response_arguments(p)
     add_criteria_arguments(p)
+
+
+def add_response_arguments(p: argparse.ArgumentParser) -> None:
+    """The forced response in a redesign (the force variant and --max-force)."""
+    r = p.add_argument_group("forced response (with [[excitations]] in the problem)")
+    rng = r.add_mutually_exclusive_group()
+    rng.add_argument("--rpm", nargs=2, type=float, metavar=("LO", "HI"), help="operating rpm range")
+    rng.add_argument(
+        "--frequency", nargs=2, type=float, metavar=("LO", "HI"), help="operating range (Hz)"
+    )
+    r.add_argument(
+        "--measure",
+        default="rss",
+        help="force variant: rss (all mount forces, default), resultant (support force), "
+        "acceleration (of --point, default the C.G.) or mount:NAME",
+    )
+    r.add_argument("--point", nargs=3, type=float, metavar=("X", "Y", "Z"), help="for acceleration")
+    r.add_argument(
+        "--statistic",
+        default="peak",
+        help="force variant: peak (default) or mean-square over the range",
+    )
+    r.add_argument(
+        "--grid-points",
+        type=int,
+        default=21,
+        metavar="N",
+        help="points of the NLP's operating grid (default 21; checked on a 10x finer grid)",
+    )
+    r.add_argument("--excitation", metavar="NAME", help="one excitation (default all)")
 
 
 def add_criteria_arguments(p: argparse.ArgumentParser) -> None:
@@ -176,6 +214,12 @@ def add_criteria_arguments(p: argparse.ArgumentParser) -> None:
         help="static deflection limits under gravity and the problem's load cases: "
         "x/y/z (m) and rx/ry/rz (deg) at the C.G., compression/lateral/fore_aft (m) "
         "at every mount",
+    )
+    c.add_argument(
+        "--max-force",
+        type=float,
+        metavar="N",
+        help="peak RSS mount force over the operating range at most N newtons",
     )
     c.add_argument(
         "--roll-axis-angle",
@@ -221,6 +265,8 @@ def criteria_from_args(args: argparse.Namespace) -> list[Any]:
         )
     if args.roll_axis_angle is not None:
         out.append(criteria.RollAxisAlignment(args.roll_axis_angle))
+    if args.max_force is not None:
+        out.append(criteria.MaxForce(args.max_force))
     return out
 
 
@@ -229,7 +275,7 @@ def problem_options(args: argparse.Namespace) -> dict[str, Any]:
     from mountopt.model.validate import check_band
 
     out: dict[str, Any] = {
-        "band": check_band(args.band),
+        "band": None if args.band is None else check_band(args.band),
         "mounts": args.mounts,
         "deadband": args.deadband,
         "scales": parse_pairs(args.scale, "--scale") or {},
@@ -239,6 +285,14 @@ def problem_options(args: argparse.Namespace) -> dict[str, Any]:
         "margin": args.margin,
         "objective": args.objective,
         "constraints": tuple(criteria_from_args(args)),
+        "max_size": args.max_size,
+        "rpm": args.rpm,
+        "frequency_hz": args.frequency,
+        "measure": args.measure,
+        "measure_point": args.point,
+        "statistic": args.statistic.replace("-", "_"),
+        "grid_points": args.grid_points,
+        "excitation": args.excitation,
     }
     if args.vary is not None:
         out["vary"] = tuple(args.vary)

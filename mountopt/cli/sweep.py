@@ -23,8 +23,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--kind",
         default="weights",
-        help="weights (b/a log-spaced), epsilon (min F with S <= eps) or clearance "
-        "(smallest change per margin); default weights",
+        help="weights (b/a log-spaced), epsilon (min F with S <= eps), clearance "
+        "(smallest change per margin) or force (least transmitted force per size limit); "
+        "default weights",
     )
     p.add_argument(
         "--points", type=int, default=None, help="grid points (default 25; on --resume the sweep's)"
@@ -100,6 +101,8 @@ def run(args: argparse.Namespace) -> int:
     n_par = int(t["pareto"].astype(str).str.lower().eq("true").sum())
     print(f"{len(t)} points ({n_ok} successful, {n_par} on the Pareto front) -> {args.out}")
     cols = [result.spec.parameter, "F", "S", "n_in_band", "status"]
+    if result.spec.kind == "force":
+        cols = [result.spec.parameter, "S", "response_value", "peak_force_n", "n_in_band", "status"]
     front = result.pareto
     if not front.empty:
         shown = front.iloc[

@@ -10,6 +10,7 @@ write your own; :func:`row` makes a report row.
 """
 
 from mountopt.criteria.decoupling import MinEnergyShare
+from mountopt.criteria.force import MaxForce
 from mountopt.criteria.frequencies import FrequencyWindows, MinSeparation
 from mountopt.criteria.robust import RobustClearance
 from mountopt.criteria.static import RollAxisAlignment, StaticDeflectionLimits
@@ -26,6 +27,7 @@ __all__ = [
     "BandClearance",
     "Criterion",
     "FrequencyWindows",
+    "MaxForce",
     "MinEnergyShare",
     "MinSeparation",
     "RobustClearance",

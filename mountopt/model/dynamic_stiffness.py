@@ -29,6 +29,7 @@ __all__ = [
     "deflection_maps",
     "dynamic_stiffness",
     "rate_tables",
+    "series",
 ]
 
 
@@ -55,7 +56,12 @@ def complex_rates(k: Any, eta: Any, c: Any, w: Any, support: Any = None) -> tupl
     b = k * eta + w * c
     if support is None:
         return a, b
-    s = support
+    return series(a, b, support)
+
+
+def series(a: Any, b: Any, s: Any) -> tuple[Any, Any]:
+    """``(a + i b) s / (a + i b + s)``, a complex rate in series with a real stiffness ``s``,
+    with real arithmetic (numpy or CasADi)."""
     d = (a + s) ** 2 + b**2
     return s * (a * a + b * b + a * s) / d, s * s * b / d
 

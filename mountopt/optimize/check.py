@@ -7,8 +7,9 @@ scipy ``eigh`` (computed once, shared by all criteria).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -30,6 +31,8 @@ class CheckedDesign:
 
     space: DesignSpace
     E: np.ndarray
+    response_settings: Any = None  # the problem's forced-response grid, if it has one
+    _responses: dict[Any, Any] = field(default_factory=dict, repr=False)
 
     @cached_property
     def system(self) -> MountSystem:
@@ -42,3 +45,26 @@ class CheckedDesign:
     @property
     def frequencies_hz(self) -> np.ndarray:
         return self.modes.frequencies_hz
+
+    def response(self, settings: Any, grid: str = "fine") -> Any:
+        """The numpy forced response of this design on the check's ``fine`` grid (ten times
+        the NLP's) or on the NLP's own ``nlp`` grid; computed once per grid."""
+        from mountopt.analysis.response import frequency_response
+
+        values = settings.fine_values if grid == "fine" else settings.values
+        key = (
+            grid,
+            settings.axis,
+            settings.range,
+            settings.excitation,
+            values.size,
+            settings.extra,
+        )
+        if key not in self._responses:
+            self._responses[key] = frequency_response(
+                self.system,
+                values=values,
+                excitation=settings.excitation,
+                **{settings.axis: settings.range},
+            )
+        return self._responses[key]

@@ -96,6 +96,8 @@ class Criterion(abc.ABC):
     name: ClassVar[str] = "criterion"
     #: Needs the band (see the module docs).
     requires_band: ClassVar[bool] = False
+    #: Builds on the forced response (the problem's operating grid, checked ten times finer).
+    uses_response: ClassVar[bool] = False
 
     @abc.abstractmethod
     def build(self, ctx: NLPContext) -> Iterable[Row]:
@@ -112,6 +114,11 @@ class Criterion(abc.ABC):
     def start_parameters(self, start: StartPoint) -> Mapping[Any, Any]:
         """NLP parameter values set from each start design (default: none)."""
         return {}
+
+    def refinement(self, design: CheckedDesign, values: ParameterValues) -> tuple[float, ...]:
+        """Operating points to add to the NLP's grid (a requirement met on the grid but not
+        between its points); default none."""
+        return ()
 
     # --- derived: checks and reports come from the same rows -----------------------------
     def check(self, design: CheckedDesign, values: ParameterValues) -> str | None:

@@ -201,8 +201,13 @@ class NLPContext:
         self.equalities: list[Any] = []
         self.extra_rows: list[tuple[Any, float, float]] = []
         self.size: Any = None  # S(E), set by RedesignNLP before the criteria are built
+        self.problem: Any = None  # the RedesignProblem being built
+        self.response_form = "lifted"
         self._params: dict[NLPParameter, Any] = {}
         self._mode_frequencies: Any = None
+        self._derived: list[Callable[[Any], Mapping[NLPParameter, Any]]] = []
+        self._responses: dict[Any, Any] = {}
+        self._names: dict[str, int] = {}
 
     @property
     def system(self) -> Any:
@@ -230,6 +235,41 @@ class NLPContext:
         import casadi as ca
 
         return ca.vertcat(*self._params.values())
+
+    def unique_name(self, prefix: str) -> str:
+        """``prefix0``, ``prefix1``, ...: deterministic names for a block's symbols."""
+        k = self._names.get(prefix, 0)
+        self._names[prefix] = k + 1
+        return f"{prefix}{k}"
+
+    def value_in(self, p: np.ndarray, handle: NLPParameter) -> np.ndarray:
+        """The slice of a parameter vector ``p`` that holds ``handle``."""
+        start = 0
+        for h in self._params:
+            if h == handle:
+                return np.asarray(p[start : start + h.size], dtype=float)
+            start += h.size
+        raise KeyError(handle.name)
+
+    def add_derived_values(self, fn: Callable[[Any], Mapping[NLPParameter, Any]]) -> None:
+        """Register ``fn(problem) -> {handle: value}``: parameter values computed from each
+        solve's problem (e.g. a response grid's frequencies and loads)."""
+        self._derived.append(fn)
+
+    def derived_values(self, problem: Any) -> dict[NLPParameter, Any]:
+        out: dict[NLPParameter, Any] = {}
+        for fn in self._derived:
+            out.update(fn(problem))
+        return out
+
+    def response(self, settings: Any) -> Any:
+        """The lifted forced response on ``settings``'s grid (one block per grid)."""
+        from mountopt.optimize.response_block import ResponseBlock
+
+        key = (settings.axis, settings.range, settings.points, settings.excitation, settings.extra)
+        if key not in self._responses:
+            self._responses[key] = ResponseBlock(self, settings, self.response_form)
+        return self._responses[key]
 
     def parameter_vector(self, values: ParameterValues) -> np.ndarray:
         unknown = [h.name for h in values if h not in self._params]
@@ -326,6 +366,7 @@ class RedesignNLP:
         ipopt_options: Mapping[str, Any] | None = None,
         verbose: bool = False,
         scale: float | None = None,
+        response_form: str = "lifted",
     ) -> None:
         import casadi as ca
 
@@ -342,6 +383,8 @@ class RedesignNLP:
         )
         self.scale = float(scale) if scale is not None else frequency_scale(f0)
         ctx = NLPContext(space, self.scale)
+        ctx.problem = problem
+        ctx.response_form = response_form
         self.context = ctx
         E = ctx.E
         n = space.size
@@ -374,8 +417,32 @@ class RedesignNLP:
             add(slack - E + dead, 0.0, math.inf)
             add(slack + E + dead, 0.0, math.inf)
 
+        self.force_rows: tuple[int, int] | None = None
         if self.variant == "clear-band":
             objective_expr = size if problem.objective == "size_penalty" else ca.sumsqr(E)
+        elif self.variant == "force":
+            settings = problem.response_settings()
+            measures = ctx.response(settings).grid_measure(settings)
+            if settings.statistic == "peak":
+                # epigraph: z >= every grid point's squared measure (scaled to ~1)
+                prior = list(ctx.variables)
+                z = ctx.add_variables(
+                    "z_force", 1, lambda E0, p, m=measures: _max_at(m, ctx, prior, E0, p)
+                )
+                start_row = len(lbg)
+                for m in measures:
+                    add(z - m, 0.0, math.inf)
+                self.force_rows = (start_row, len(lbg))
+                objective_expr = z
+            else:
+                grid = ctx.response(settings).grid
+                weights = np.diff(grid)
+                trap = np.zeros(grid.size)
+                trap[:-1] += weights / 2
+                trap[1:] += weights / 2
+                objective_expr = sum(
+                    float(t) * m for t, m in zip(trap / (grid[-1] - grid[0]), measures, strict=True)
+                )
         else:
             add(bump - band_bump(main.frequencies(), f_lo, f_hi), 0.0, math.inf)
             objective_expr = a * 2.0 * ca.sumsqr(bump) + b * size
@@ -418,7 +485,20 @@ class RedesignNLP:
         self._freq_functions = [
             ca.Function(f"f_{blk.name}", [x], [blk.frequencies()]) for blk in ctx.blocks
         ]
+        self._x, self._p = x, ctx.p
         self.build_time_s = time.perf_counter() - t_build
+
+    def values_for(self, problem: Any) -> ParameterValues:
+        """Every NLP parameter's value for a problem: its data plus what blocks derive."""
+        return problem.parameter_values().updated(self.context.derived_values(problem))
+
+    def grid_measure_function(self, settings: Any) -> Any:
+        """``(x, p) -> `` the scaled squared measure at every grid point (the NLP's view)."""
+        import casadi as ca
+
+        block = self.context.response(settings)
+        expr = ca.vertcat(*block.grid_measure(settings))
+        return ca.Function("grid_measure", [self._x, self._p], [expr * block.m_scale(settings)])
 
     def start_vector(
         self, E0: np.ndarray, values: ParameterValues
@@ -496,3 +576,15 @@ class RedesignNLP:
             max_constraint_violation=viol,
             start_parameters=per_start,
         )
+
+
+def _max_at(
+    measures: Any, ctx: NLPContext, prior: list[Any], E0: np.ndarray, p: np.ndarray
+) -> np.ndarray:
+    """Start of an epigraph variable: the largest of the (scaled) measures at the start,
+    with the lifted variables it depends on (``prior``) at their own start values."""
+    import casadi as ca
+
+    fn = ca.Function("m0", [ctx.E, *[v for v, _ in prior], ctx.p], [ca.vertcat(*measures)])
+    starts = [np.asarray(f(E0, p), dtype=float) for _, f in prior]
+    return np.array([float(np.max(np.array(fn(E0, *starts, p)))) * 1.001 + 1e-6])

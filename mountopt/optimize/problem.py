@@ -45,7 +45,9 @@ from mountopt.optimize.parameters import (
 
 __all__ = ["DEFAULT_WEIGHTS", "OBJECTIVES", "VARIANTS", "RedesignProblem"]
 
-VARIANTS = ("penalty", "clear-band")
+VARIANTS = ("penalty", "clear-band", "force")
+#: Variants that need a band (force takes one optionally: then it must clear it too).
+BAND_VARIANTS = ("penalty", "clear-band")
 OBJECTIVES = ("sum_squares", "size_penalty")
 #: The paper's weights a and b (see :data:`mountopt.optimize.parameters.WEIGHT_B`).
 DEFAULT_WEIGHTS = (float(WEIGHT_A.default), float(WEIGHT_B.default))
@@ -78,9 +80,12 @@ class RedesignProblem:
         The start design.
     band : (lo, hi), optional
         Undesirable band in Hz (needed by ``penalty`` and ``clear-band``).
-    variant : {"penalty", "clear-band"}
+    variant : {"penalty", "clear-band", "force"}
         ``penalty``: minimise the paper's ``P = a F + b S``. ``clear-band``: the smallest
         change (``objective``) with every frequency outside ``[lo - margin, hi + margin]``.
+        ``force``: minimise the transmitted force over the operating range (``measure``,
+        ``statistic``), with ``max_size`` as the limit on the change; a band, if given, must
+        be cleared as well.
     vary, mounts, scales, bounds, fix, link_rates
         The design space (:class:`~mountopt.model.design.DesignSpace`).
     weights : (a, b)
@@ -95,6 +100,19 @@ class RedesignProblem:
         Upper limit on ``S`` (adds :class:`~mountopt.optimize.criterion.SizeLimit`).
     constraints : sequence of Criterion
         Further design criteria (:mod:`mountopt.criteria`, or your own).
+    rpm, frequency_hz : (lo, hi), optional
+        Operating range of the forced response (default the problem file's ``[operating]``).
+    grid_points : int
+        Points of the NLP's operating grid (checked on a grid ten times finer, refined
+        where the fine grid finds more).
+    excitation : str, optional
+        One of the problem's excitations by name (default all, acting together).
+    measure : str
+        ``rss`` (all mount forces, root-sum-square, default), ``resultant`` (the support's
+        resultant force), ``acceleration`` (of ``measure_point``, default the C.G.) or
+        ``mount:NAME`` (one mount's force).
+    statistic : {"peak", "mean_square"}
+        Minimise the peak over the range (an epigraph over the grid) or the mean square.
 
     Examples
     --------
@@ -121,6 +139,14 @@ class RedesignProblem:
     objective: str = "sum_squares"
     max_size: float | None = None
     constraints: tuple[Criterion, ...] = ()
+    rpm: tuple[float, float] | None = None
+    frequency_hz: tuple[float, float] | None = None
+    grid_points: int = 21
+    excitation: str | None = None
+    measure: str = "rss"
+    measure_point: tuple[float, float, float] | None = None
+    statistic: str = "peak"
+    refine_points: tuple[float, ...] = ()
     space: DesignSpace = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -147,6 +173,16 @@ class RedesignProblem:
         if self.max_size is not None:
             set_(self, "max_size", nonnegative("max_size", self.max_size))
         set_(self, "constraints", as_criteria(self.constraints))
+        for name in ("rpm", "frequency_hz"):
+            if getattr(self, name) is not None:
+                set_(self, name, check_band(getattr(self, name), f"{name} range"))
+        if self.rpm is not None and self.frequency_hz is not None:
+            raise DesignError("give an rpm range or a frequency range, not both")
+        if self.measure_point is not None:
+            set_(self, "measure_point", tuple(float(v) for v in self.measure_point))
+        set_(self, "refine_points", tuple(float(v) for v in self.refine_points))
+        if self.uses_response:
+            self.response_settings()  # validates measure, statistic, grid and excitations
         set_(self, "vary", _tuple_of_names(self.vary) or ())
         set_(self, "mounts", _tuple_of_names(self.mounts))
         set_(self, "fix", _tuple_of_names(self.fix) or ())
@@ -173,7 +209,7 @@ class RedesignProblem:
     def criteria(self) -> tuple[Criterion, ...]:
         """Every criterion of the NLP: the variant's and the size limit's, then the user's."""
         implied: list[Criterion] = []
-        if self.variant == "clear-band":
+        if self.variant == "clear-band" or (self.variant == "force" and self.band is not None):
             implied.append(BandClearance())
         if self.max_size is not None:
             implied.append(SizeLimit())
@@ -186,7 +222,32 @@ class RedesignProblem:
 
     @property
     def uses_band(self) -> bool:
-        return self.variant in VARIANTS or any(c.requires_band for c in self.criteria)
+        return self.variant in BAND_VARIANTS or any(c.requires_band for c in self.criteria)
+
+    @property
+    def uses_response(self) -> bool:
+        """Whether the NLP carries the forced response (the force variant, or a criterion)."""
+        return self.variant == "force" or any(c.uses_response for c in self.constraints)
+
+    def response_settings(self) -> Any:
+        """The forced-response grid and measure of this problem (see ``measure`` etc.)."""
+        from mountopt.analysis.response import chosen_excitations, operating_axis
+        from mountopt.optimize.response_block import ResponseSettings
+
+        chosen_excitations(self.system, self.excitation)
+        axis, rng = operating_axis(self.system, self.rpm, self.frequency_hz)
+        measure, _, mount = self.measure.partition(":")
+        return ResponseSettings(
+            axis=axis,
+            range=rng,
+            points=self.grid_points,
+            excitation=self.excitation,
+            measure=measure,
+            mount=mount or None,
+            point=self.measure_point,
+            statistic=self.statistic,
+            extra=self.refine_points,
+        )
 
     def require_band(self) -> tuple[float, float]:
         if self.band is None:
@@ -254,8 +315,9 @@ class RedesignProblem:
                 raise DesignError("redesign problem data without its system")
             system = loads_problem(data["system"], f"<problem {data.get('system_name', '?')}>")
         kwargs = {k: data[k] for k in cls.option_names() if k in data}
-        if kwargs.get("band") is not None:
-            kwargs["band"] = tuple(kwargs["band"])
+        for k in ("band", "rpm", "frequency_hz", "measure_point", "refine_points"):
+            if kwargs.get(k) is not None:
+                kwargs[k] = tuple(kwargs[k])
         kwargs["constraints"] = tuple(criterion_from_spec(c) for c in kwargs.get("constraints", ()))
         for k in ("weights",):
             if k in kwargs:
@@ -272,11 +334,22 @@ class RedesignProblem:
     def structure(self) -> dict[str, Any]:
         """What the NLP build depends on (not the band, weights, margin, limits, bounds)."""
         d = self.to_dict()
-        for k in ("band", "bounds", "weights", "deadband", "margin", "max_size"):
+        for k in (
+            "band",
+            "bounds",
+            "weights",
+            "deadband",
+            "margin",
+            "max_size",
+            "rpm",
+            "frequency_hz",
+        ):
             d.pop(k)
         d.pop("system_name")
         d["needs_deadband"] = self.needs_deadband
         d["size_limit"] = self.max_size is not None
+        d["has_band"] = self.band is not None and self.variant == "force"
+        d["response_axis"] = self.response_settings().axis if self.uses_response else None
         return d
 
     def structure_key(self) -> str:

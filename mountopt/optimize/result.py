@@ -21,7 +21,14 @@ from mountopt.model.system import MOUNT_AXES, MountSystem
 from mountopt.optimize.penalties import count_in_band
 from mountopt.optimize.problem import RedesignProblem
 
-__all__ = ["Design", "OptimizationResult", "Penalties", "SolverStats", "records"]
+__all__ = [
+    "Design",
+    "OptimizationResult",
+    "Penalties",
+    "ResponseSummary",
+    "SolverStats",
+    "records",
+]
 
 
 def _frozen(a: Any) -> np.ndarray:
@@ -90,6 +97,36 @@ class SolverStats:
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class ResponseSummary:
+    """The forced response of the final design, from the independent fine-grid check.
+
+    ``value`` is the redesign's measure (``label``, ``unit``) on a grid ten times finer than
+    the NLP's (for a redesign without the response in its NLP: computed for the report);
+    ``nlp_value`` the same measure (numpy) on the NLP's grid; ``peak_force_n`` the peak RSS
+    mount force on the fine grid, whatever the measure; ``refinements`` how often the NLP
+    grid was refined because the fine grid found more.
+    """
+
+    label: str
+    unit: str
+    statistic: str
+    axis: str
+    value: float
+    nlp_value: float
+    initial_value: float
+    peak_force_n: float
+    initial_peak_force_n: float
+    peak_at: float
+    nlp_points: int
+    fine_points: int
+    refinements: int
+    in_nlp: bool = True  # False: computed for the report only (the NLP had no response)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
 @dataclass(frozen=True, eq=False)
 class OptimizationResult:
     """A redesign, the problem it answers, and how it was found.
@@ -127,6 +164,7 @@ class OptimizationResult:
     starts: pd.DataFrame = field(repr=False)
     constraints: pd.DataFrame = field(repr=False, default_factory=pd.DataFrame)
     initial_frequencies_hz: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
+    response: ResponseSummary | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "initial_frequencies_hz", _frozen(self.initial_frequencies_hz))
@@ -155,6 +193,11 @@ class OptimizationResult:
     @property
     def band(self) -> tuple[float, float]:
         return self.problem.require_band()
+
+    @property
+    def peak_force_n(self) -> float | None:
+        """Peak RSS mount force over the operating range (fine-grid check), if computed."""
+        return None if self.response is None else self.response.peak_force_n
 
     @property
     def F(self) -> float:
@@ -294,6 +337,9 @@ class OptimizationResult:
         if self.problem.band is not None:
             out["in_band"] = self.in_band.tolist()
             out["n_in_band"] = self.n_in_band
+        if self.response is not None:
+            out["peak_force_n"] = self.response.peak_force_n
+            out["response"] = self.response.to_dict()
         return out
 
     def to_row(self) -> dict[str, Any]:
@@ -308,6 +354,10 @@ class OptimizationResult:
             "solve_time_s": self.stats.solve_time_s,
             "message": self.message,
         }
+        if self.response is not None:
+            row["peak_force_n"] = self.response.peak_force_n
+            row["response_value"] = self.response.value
+            row["refinements"] = self.response.refinements
         largest = self.largest_changes
         for group, col in MAX_CHANGE_COLUMNS.items():
             row[col] = largest.get(group, 0.0)

@@ -28,13 +28,29 @@ from mountopt.optimize.nlp import HESSIANS, RawSolve, RedesignNLP
 from mountopt.optimize.parameters import ParameterValues
 from mountopt.optimize.penalties import band_penalty, count_in_band, size_penalty
 from mountopt.optimize.problem import RedesignProblem
-from mountopt.optimize.result import Design, OptimizationResult, Penalties, SolverStats
+from mountopt.optimize.response_block import measure_values, statistic_of
+from mountopt.optimize.result import (
+    Design,
+    OptimizationResult,
+    Penalties,
+    ResponseSummary,
+    SolverStats,
+)
 
 __all__ = ["START_SPREAD", "Redesign", "SolverOptions", "optimize", "split_options", "start_points"]
 
 #: Random starts are drawn uniformly within +-this many units of normalised change (and
 #: within the bounds).
 START_SPREAD = 2.0
+#: The forced response is checked on a grid ten times finer than the NLP's; where its value
+#: exceeds the NLP grid's by more than this (relative), the grid is refined and the problem
+#: solved again from the design found, at most MAX_REFINEMENTS times.
+REFINE_RTOL = 1e-3
+MAX_REFINEMENTS = 5
+#: Fine-grid maxima added to the NLP grid per refinement.
+REFINE_POINTS = 3
+#: The NLP's lifted responses must agree with numpy on the NLP grid to this (relative).
+RESPONSE_CHECK_RTOL = 1e-5
 
 
 def start_points(
@@ -75,6 +91,9 @@ class SolverOptions:
         Overrides of IPOPT's settings (``ipopt.`` prefix as in CasADi).
     verbose : bool
         Show IPOPT's banner and iteration log.
+    response_form : {"lifted", "symbolic"}
+        The forced response in the NLP: lifted variables with the block equations as
+        constraints (default), or a symbolic 12x12 solve (see the benchmark).
     """
 
     starts: int = 1
@@ -84,9 +103,10 @@ class SolverOptions:
     hessian: str = "exact"
     ipopt_options: Mapping[str, Any] = field(default_factory=dict)
     verbose: bool = False
+    response_form: str = "lifted"
 
     #: Options fixed when the NLP is built (the others apply per solve).
-    BUILD = ("hessian", "ipopt_options", "verbose")
+    BUILD = ("hessian", "ipopt_options", "verbose", "response_form")
 
     def __post_init__(self) -> None:
         if self.hessian not in HESSIANS:
@@ -131,6 +151,26 @@ class _Checked:
     P: float
     objective: float
     violations: tuple[str, ...]
+    design: CheckedDesign | None = None
+
+
+def _settings_or_none(problem: RedesignProblem) -> Any:
+    """The problem's forced-response settings where it has excitations and a range."""
+    if not problem.uses_response and not (problem.system.excitations and problem.system.operating):
+        return None
+    try:
+        return problem.response_settings()
+    except DesignError:
+        return None
+
+
+def _local_maxima(values: np.ndarray) -> np.ndarray:
+    """Indices of the interior and end maxima of a sampled curve, largest first."""
+    v = np.asarray(values, dtype=float)
+    left = np.concatenate([[-np.inf], v[:-1]])
+    right = np.concatenate([v[1:], [-np.inf]])
+    idx = np.flatnonzero((v >= left) & (v >= right))
+    return idx[np.argsort(-v[idx])]
 
 
 class Redesign:
@@ -177,15 +217,19 @@ class Redesign:
         self.problem = problem
         self.options = (options or SolverOptions()).replace(**solver_kw)
         self.nlp = self._build(problem)
-        self.initial_frequencies_hz = CheckedDesign(
-            problem.space, np.zeros(problem.space.size)
-        ).frequencies_hz
+        self.initial_design = CheckedDesign(problem.space, np.zeros(problem.space.size))
+        self.initial_frequencies_hz = self.initial_design.frequencies_hz
         self._fallback: Redesign | None = None
+        self._refined: dict[str, Redesign] = {}
 
     def _build(self, problem: RedesignProblem) -> RedesignNLP:
         o = self.options
         return RedesignNLP(
-            problem, hessian=o.hessian, ipopt_options=o.ipopt_options, verbose=o.verbose
+            problem,
+            hessian=o.hessian,
+            ipopt_options=o.ipopt_options,
+            verbose=o.verbose,
+            response_form=o.response_form,
         )
 
     # --- the built structure -----------------------------------------------------------
@@ -246,23 +290,36 @@ class Redesign:
         if band is not None:
             problem_kw["band"] = band
         problem = self.problem.replace(**problem_kw) if problem_kw else self.problem
-        self._serves(problem)
         options = self.options.replace(**solver_kw) if solver_kw else self.options
+        if start_designs is None:
+            seeds = start_points(problem.space, options.starts, options.seed)
+        else:
+            seeds = np.atleast_2d(np.asarray(start_designs, dtype=float))
+            if seeds.shape[1] != problem.space.size:
+                raise DesignError(
+                    f"start designs need {problem.space.size} columns, got {seeds.shape[1]}"
+                )
+        return self._run(problem, options, seeds, t_total)
+
+    def _run(
+        self,
+        problem: RedesignProblem,
+        options: SolverOptions,
+        seeds: np.ndarray,
+        t_total: float,
+        refinements: int = 0,
+    ) -> OptimizationResult:
+        """Multistart, check, fallback, grid refinement and the result, for one problem."""
+        self._serves(problem)
         if problem.uses_band:
             problem.require_band()
         space = problem.space
-        if start_designs is None:
-            seeds = start_points(space, options.starts, options.seed)
-        else:
-            seeds = np.atleast_2d(np.asarray(start_designs, dtype=float))
-            if seeds.shape[1] != space.size:
-                raise DesignError(f"start designs need {space.size} columns, got {seeds.shape[1]}")
-        values = problem.parameter_values()
+        values = self.nlp.values_for(problem)
         checked = [
             self._check(problem, self.nlp.solve(E0, values, space.lower, space.upper), values)
             for E0 in seeds
         ]
-        best, status = _pick(checked)
+        best, status = _best_start(checked)
         chosen = checked[best]
         n_ok = sum(c.status in st.SUCCESS_STATUSES for c in checked)
         message = self._message(problem, status, chosen, len(checked), n_ok)
@@ -281,12 +338,28 @@ class Redesign:
                     f"{int(count_in_band(fallback.frequencies_hz, *problem.band))} frequencies "
                     "in the band (design reported)"
                 )
-        result = self._result(problem, status, message, checked, best, reported, t_total)
+        if problem.uses_response and n_ok and refinements < MAX_REFINEMENTS:
+            extra = self._refinement(problem, chosen)
+            if extra:
+                # the fine grid found more than the NLP's grid: add those points and solve
+                # again from the designs found (the best first; warm starts are cheap)
+                refined = problem.replace(
+                    refine_points=tuple(sorted({*problem.refine_points, *extra}))
+                )
+                key = refined.structure_key()
+                if key not in self._refined:
+                    self._refined[key] = Redesign(refined, options=self.options)
+                found = [c.raw.E for c in checked if c.status in st.SUCCESS_STATUSES]
+                again = np.vstack([chosen.raw.E, *[E for E in found if E is not chosen.raw.E]])
+                return self._refined[key]._run(refined, options, again, t_total, refinements + 1)
+        result = self._result(
+            problem, status, message, checked, best, reported, t_total, refinements
+        )
         if result.status == st.OPTIMAL_INACCURATE:
             warnings.warn(
                 f"IPOPT stopped at its acceptable level, not its optimal tolerance: {message}",
                 InaccurateSolutionWarning,
-                stacklevel=2,
+                stacklevel=3,
             )
         if options.raise_on_failure and result.status in (st.FAILED, st.CHECK_FAILED):
             raise SolverError(f"redesign failed ({result.status}): {message}", result)
@@ -295,7 +368,7 @@ class Redesign:
     def _check(self, problem: RedesignProblem, raw: RawSolve, values: ParameterValues) -> _Checked:
         """The independent check of one IPOPT run (eigh, then every criterion's numpy rows)."""
         values = values.updated(raw.start_parameters)
-        design = CheckedDesign(problem.space, raw.E)
+        design = CheckedDesign(problem.space, raw.E, _settings_or_none(problem))
         f = design.frequencies_hz
         err = float(np.max(np.abs(np.sort(raw.nlp_frequencies_hz) - f)))
         band = problem.band
@@ -312,12 +385,52 @@ class Redesign:
                 violations.append(msg)
         if problem.variant == "clear-band":
             objective = float(np.sum(raw.E**2)) if problem.objective == "sum_squares" else S
+        elif problem.variant == "force":
+            settings = problem.response_settings()
+            fine = design.response(settings)
+            objective = statistic_of(
+                measure_values(fine, settings), fine.values, settings.statistic
+            )
+            nlp_grid = measure_values(design.response(settings, "nlp"), settings)
+            p = self.nlp.context.parameter_vector(values)
+            lifted = np.array(self.nlp.grid_measure_function(settings)(raw.x, p)).ravel()
+            gap = float(np.max(np.abs(lifted - nlp_grid)) / max(float(nlp_grid.max()), 1e-300))
+            if gap > RESPONSE_CHECK_RTOL:
+                violations.append(f"NLP forced responses differ from numpy by {gap:.3g} (relative)")
         else:
             objective = P
         status = raw.status
         if status in st.SUCCESS_STATUSES and violations:
             status = st.CHECK_FAILED
-        return _Checked(raw, status, f, err, F, S, P, objective, tuple(violations))
+        return _Checked(raw, status, f, err, F, S, P, objective, tuple(violations), design)
+
+    def _refinement(self, problem: RedesignProblem, c: _Checked) -> tuple[float, ...]:
+        """Operating points to add: the fine grid's maxima above what the NLP grid sees (the
+        objective's measure), and what the criteria ask for."""
+        design = c.design
+        assert design is not None  # every _Checked from _check carries its design
+        out: list[float] = []
+        if problem.variant == "force":
+            settings = problem.response_settings()
+            fine = design.response(settings)
+            fine_m = measure_values(fine, settings)
+            nlp_m = measure_values(design.response(settings, "nlp"), settings)
+            if settings.statistic == "peak":
+                top = float(nlp_m.max())
+                idx = [i for i in _local_maxima(fine_m) if fine_m[i] > top * (1 + REFINE_RTOL) ** 2]
+                out += [float(fine.values[i]) for i in idx[:REFINE_POINTS]]
+            else:
+                grid = design.response(settings, "nlp").values
+                fine_v = statistic_of(fine_m, fine.values, "mean_square")
+                nlp_v = statistic_of(nlp_m, grid, "mean_square")
+                if abs(fine_v - nlp_v) > REFINE_RTOL * fine_v:
+                    mid = 0.5 * (grid[1:] + grid[:-1])  # halve every interval
+                    out += mid.tolist()
+        values = self.nlp.values_for(problem).updated(c.raw.start_parameters)
+        for criterion in problem.criteria:
+            out += list(criterion.refinement(design, values))
+        known = set(np.round(problem.response_settings().values, 12))
+        return tuple(v for v in out if round(v, 12) not in known)
 
     def _result(
         self,
@@ -328,9 +441,12 @@ class Redesign:
         best: int,
         reported: _Checked,
         t_total: float,
+        refinements: int = 0,
     ) -> OptimizationResult:
         band = problem.band
-        design = CheckedDesign(problem.space, reported.raw.E)
+        design = reported.design or CheckedDesign(
+            problem.space, reported.raw.E, _settings_or_none(problem)
+        )
         values = problem.parameter_values().updated(reported.raw.start_parameters)
         report = [r for c in problem.criteria for r in c.report(design, values)]
         chosen = checked[best]
@@ -369,6 +485,38 @@ class Redesign:
             starts=_start_table(checked, band),
             constraints=pd.DataFrame(report),
             initial_frequencies_hz=self.initial_frequencies_hz,
+            response=self._response_summary(problem, design, refinements)
+            if design.response_settings is not None
+            else None,
+        )
+
+    def _response_summary(
+        self, problem: RedesignProblem, design: CheckedDesign, refinements: int
+    ) -> ResponseSummary:
+        """The forced response of the final and the start design, from the fine-grid check."""
+        settings = design.response_settings
+        start = CheckedDesign(problem.space, np.zeros(problem.space.size), settings)
+        fine, start = design.response(settings), start.response(settings)
+        m = measure_values(fine, settings)
+        grid = design.response(settings, "nlp")
+        peak_rss, at = fine.peak()
+        return ResponseSummary(
+            label=settings.label(),
+            unit=settings.unit,
+            statistic=settings.statistic,
+            axis=settings.axis,
+            value=statistic_of(m, fine.values, settings.statistic),
+            nlp_value=statistic_of(measure_values(grid, settings), grid.values, settings.statistic),
+            initial_value=statistic_of(
+                measure_values(start, settings), start.values, settings.statistic
+            ),
+            peak_force_n=peak_rss,
+            initial_peak_force_n=start.peak()[0],
+            peak_at=at,
+            nlp_points=int(grid.values.size),
+            fine_points=int(fine.values.size),
+            refinements=refinements,
+            in_nlp=problem.uses_response,
         )
 
     def _message(
@@ -380,6 +528,9 @@ class Redesign:
             if problem.variant == "clear-band":
                 edge = f" (margin {problem.margin:g} Hz)" if problem.margin else ""
                 return f"all frequencies outside {lo:g}-{hi:g} Hz{edge}; {starts}"
+            if problem.variant == "force":
+                s = problem.response_settings()
+                return f"{s.label()} {c.objective:.4g} {s.unit} (fine grid); {starts}"
             n_in = int(count_in_band(c.frequencies_hz, lo, hi))
             return f"{n_in} frequencies in {lo:g}-{hi:g} Hz, F = {c.F:.4g}; {starts}"
         if status == st.INFEASIBLE:
@@ -413,7 +564,7 @@ class Redesign:
         return best
 
 
-def _pick(checked: list[_Checked]) -> tuple[int, str]:
+def _best_start(checked: list[_Checked]) -> tuple[int, str]:
     """The best verified start (lowest objective), else the one closest to feasible."""
     ok = [i for i, c in enumerate(checked) if c.status in st.SUCCESS_STATUSES]
     if ok:

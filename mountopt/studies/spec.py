@@ -31,11 +31,21 @@ __all__ = [
     "problem_hash",
 ]
 
-KINDS = ("weights", "epsilon", "clearance")
+KINDS = ("weights", "epsilon", "clearance", "force")
 #: Name of each kind's swept quantity (a column of the sweep table).
-SWEEP_PARAMETER = {"weights": "b_over_a", "epsilon": "epsilon", "clearance": "margin_hz"}
+SWEEP_PARAMETER = {
+    "weights": "b_over_a",
+    "epsilon": "epsilon",
+    "clearance": "margin_hz",
+    "force": "max_size",
+}
 #: The variant each kind solves.
-KIND_VARIANT = {"weights": "penalty", "epsilon": "penalty", "clearance": "clear-band"}
+KIND_VARIANT = {
+    "weights": "penalty",
+    "epsilon": "penalty",
+    "clearance": "clear-band",
+    "force": "force",
+}
 #: Weight b used as a tie-break in epsilon-constraint points (minimise F, then S).
 EPSILON_TIE_BREAK = 1e-6
 
@@ -53,6 +63,7 @@ def default_grid(
     ``weights``: ``b/a`` log-spaced over ``value_range`` (default 1e-4 .. 1e2).
     ``epsilon``: limits linearly from 0 to ``value_range[1]`` (default ``limit_max``).
     ``clearance``: margins (Hz) linearly over ``value_range`` (default 0 .. 2 Hz).
+    ``force``: size limits linearly over ``value_range`` (default 0 .. ``limit_max``).
     """
     if isinstance(points, bool) or not isinstance(points, int) or points < 1:
         raise DesignError(f"points must be a positive integer, got {points!r}")
@@ -61,7 +72,7 @@ def default_grid(
         if lo <= 0 or hi <= 0:
             raise DesignError(f"weights range must be positive (log-spaced), got {lo:g} {hi:g}")
         grid = np.geomspace(lo, hi, points) if points > 1 else np.array([lo])
-    elif kind == "epsilon":
+    elif kind in ("epsilon", "force"):
         lo, hi = value_range or (0.0, limit_max if limit_max is not None else 10.0)
         grid = np.linspace(lo, hi, points)
     else:
@@ -93,8 +104,8 @@ class SweepSpec:
                 f"epsilon limit on {self.epsilon_on!r}"
                 + did_you_mean(self.epsilon_on, ("S", *GROUPS))
             )
-        if self.problem.band is None:
-            raise DesignError("a sweep needs a band (LO, HI) in Hz")
+        if self.problem.band is None and self.kind != "force":
+            raise DesignError(f"a {self.kind} sweep needs a band (LO, HI) in Hz")
 
     @property
     def variant(self) -> str:
@@ -105,8 +116,8 @@ class SweepSpec:
         return SWEEP_PARAMETER[self.kind]
 
     @property
-    def band(self) -> tuple[float, float]:
-        return self.problem.require_band()
+    def band(self) -> tuple[float, float] | None:
+        return self.problem.band
 
     @property
     def problem_text(self) -> str:
@@ -133,10 +144,34 @@ class SweepSpec:
                 changes["max_size"] = value
             else:
                 changes["bounds"] = {**p.bounds, self.epsilon_on: max(value, 1e-12)}
+        elif self.kind == "force":
+            changes["max_size"] = value
         else:
             margin = value
         changes.update(weights=(a, b), margin=margin)
         return {"value": value, "a": a, "b": b, "margin": margin, "changes": changes}
+
+    def value_at(self, row: Mapping[str, Any], index: int) -> float | None:
+        """What point ``index`` minimises, for the design of ``row`` (another point's), or
+        None if that design is not feasible for ``index`` (the neighbour check)."""
+        tol = 1e-7
+        limit = self.grid[index]
+        if self.kind == "weights":
+            a = self.problem.weights[0]
+            return a * float(row["F"]) + limit * a * float(row["S"])
+        if self.kind == "clearance":
+            lo, hi = self.band  # type: ignore[misc]
+            f = np.array([float(row[f"f{k}_hz"]) for k in range(1, 7)])
+            inside = (f > lo - limit + tol) & (f < hi + limit - tol)
+            return None if inside.any() else float(row["S"])
+        if self.kind == "epsilon" and self.epsilon_on != "S":
+            from mountopt.optimize.result import MAX_CHANGE_COLUMNS
+
+            column = MAX_CHANGE_COLUMNS[self.epsilon_on]
+            return float(row["F"]) if float(row[column]) <= limit * (1 + tol) + tol else None
+        if float(row["S"]) > limit * (1 + tol) + tol:
+            return None
+        return float(row["response_value"] if self.kind == "force" else row["F"])
 
     def point_problem(self, index: int) -> RedesignProblem:
         return self.problem.replace(**self.point_settings(index)["changes"])

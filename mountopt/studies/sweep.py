@@ -17,6 +17,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import datetime as _dt
 import json
+import math
 import os
 import platform
 from collections.abc import Mapping, Sequence
@@ -46,6 +47,11 @@ SWEEP_SOLVER_OPTIONS = ("starts", "seed")
 #: Starts per sweep point unless given (see the README's measurement: one start left
 #: fronts with criteria non-monotone; five found the best-of-20 answer at every point).
 DEFAULT_SWEEP_STARTS = 5
+#: Rounds of the neighbour check: a point whose neighbour's design is feasible for it and
+#: better is solved again from that design.
+NEIGHBOUR_ROUNDS = 3
+#: "Better" means lower by more than this (relative), not by the solver's tolerance.
+NEIGHBOUR_RTOL = 1e-6
 
 
 def metadata_path(csv_path: str | os.PathLike[str]) -> Path:
@@ -76,7 +82,7 @@ def _metadata(spec: SweepSpec) -> dict[str, Any]:
         "kind": spec.kind,
         "sweep_parameter": spec.parameter,
         "variant": spec.variant,
-        "band_hz": list(spec.band),
+        "band_hz": None if spec.band is None else list(spec.band),
         "grid": list(spec.grid),
         "vary": list(p.space.vary),
         "mounts": list(p.space.mounts),
@@ -166,6 +172,17 @@ def _epsilon_range(
     return lo, (1.25 * hi if hi > lo else max(1.0, 1.25 * lo))
 
 
+def _force_range(base: RedesignProblem, starts: int, seed: int) -> tuple[float, float]:
+    """Default size limits of a force sweep: from no change to twice the smallest change that
+    clears the band (with a band), else to 10 units of ``sum E^2``."""
+    if base.band is None:
+        return 0.0, 10.0
+    clear = base.replace(variant="clear-band", max_size=None)
+    r = Redesign(clear).solve(starts=starts, seed=seed, raise_on_failure=False)
+    s = float(np.sum(np.asarray(r.E) ** 2))
+    return 0.0, 2.0 * s if r.success and s > 0 else 10.0
+
+
 def sweep(
     system: MountSystem | RedesignProblem,
     band: Sequence[float] | None = None,
@@ -191,12 +208,14 @@ def sweep(
     system, band
         Start design (or a :class:`~mountopt.optimize.problem.RedesignProblem`) and the
         undesirable band (Hz).
-    kind : {"weights", "epsilon", "clearance"}
+    kind : {"weights", "epsilon", "clearance", "force"}
         ``weights``: the paper's penalty with ``b/a`` over a log-spaced grid (``a`` fixed).
         ``epsilon``: minimise ``F`` subject to ``S <= eps`` (``epsilon_on="S"``) or to
         ``|change| <= eps`` of one group (``epsilon_on="orientation"`` etc.), eps from 0 to
         1.25 x the change that clears the band. ``clearance``: the smallest change that
-        clears the band with a margin, over margins (Hz, default 0-2).
+        clears the band with a margin, over margins (Hz, default 0-2). ``force``: the least
+        transmitted force (the problem's measure, over its operating range) under a size
+        limit ``S <= s``, over limits (default 0 to twice the change that clears the band).
     points, grid, value_range
         Grid size (default 25, or on ``resume`` the sweep's own), an explicit grid, or the
         range of the default grid.
@@ -236,7 +255,8 @@ def sweep(
         base = system.replace(**problem_kw)
     else:
         base = RedesignProblem(system, **problem_kw)
-    base.require_band()
+    if base.uses_band:
+        base.require_band()
     if continuation and (executor is not None or (jobs or os.cpu_count() or 1) > 1):
         raise DesignError("continuation runs the points in order: use jobs=1 and no executor")
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
@@ -256,7 +276,7 @@ def sweep(
         if resume and meta_file.exists():
             existing_spec = SweepSpec.from_dict(json.loads(meta_file.read_text())["spec"])
 
-    automatic_epsilon = grid is None and kind == "epsilon" and value_range is None
+    automatic_epsilon = grid is None and kind in ("epsilon", "force") and value_range is None
     if automatic_epsilon and existing_spec is not None and existing_spec.kind == kind:
         if points is not None and points != len(existing_spec.grid):
             raise DesignError(
@@ -266,8 +286,10 @@ def sweep(
         grid = existing_spec.grid  # the automatic epsilon grid the sweep started with
     if grid is None:
         n = DEFAULT_POINTS if points is None else points
-        if automatic_epsilon:
+        if automatic_epsilon and kind == "epsilon":
             value_range = _epsilon_range(base, epsilon_on, solver.starts, solver.seed)
+        elif automatic_epsilon:
+            value_range = _force_range(base, solver.starts, solver.seed)
         grid = default_grid(kind, n, value_range)
     spec = SweepSpec(
         problem=base,
@@ -324,21 +346,81 @@ def sweep(
             if writer is not None:
                 writer.write(row)
             bar.update(bool(row.get("success")))
+        current = (
+            read_rows(out_path) if out_path is not None else pd.DataFrame(rows, columns=columns)
+        )
+        for row in _neighbour_check(spec, space, current, jobs, executor):
+            if writer is not None:
+                writer.write(row)  # the last row of a point wins when the table is rewritten
+            rows.append(row)
     finally:
         bar.close()
         if writer is not None:
             writer.close()
 
     if out_path is not None:
-        table = read_rows(out_path)
-        table = add_pareto(table)
+        table = add_pareto(_last_per_point(read_rows(out_path)), space)
         write_table(out_path, table, columns)
         table = read_rows(out_path)
     else:
-        table = add_pareto(
-            pd.DataFrame(rows, columns=columns).sort_values("point").reset_index(drop=True)
-        )
+        table = add_pareto(_last_per_point(pd.DataFrame(rows, columns=columns)), space)
     return SweepResult(table, spec, out_path)
+
+
+def _last_per_point(df: pd.DataFrame) -> pd.DataFrame:
+    """One row per point (a re-solved point's last row), sorted by point."""
+    return df.drop_duplicates("point", keep="last").sort_values("point").reset_index(drop=True)
+
+
+def _neighbour_check(
+    spec: SweepSpec, space: Any, table: pd.DataFrame, jobs: int | None, executor: Any
+) -> list[dict[str, Any]]:
+    """Solve again, from the neighbour's design, every point whose neighbour's design is
+    feasible for it and better; keep the new row where it is better. A few rounds."""
+    if spec.continuation or table.empty:
+        return []
+    rows = {int(r["point"]): r for r in _last_per_point(table).to_dict(orient="records")}
+    tried: set[tuple[int, int]] = set()
+    out: list[dict[str, Any]] = []
+    for _ in range(NEIGHBOUR_ROUNDS):
+        starts: dict[int, list[float]] = {}
+        sources: dict[int, int] = {}
+        for i, row in rows.items():
+            if not _truthy(row.get("success")):
+                own = math.inf
+            else:
+                own = spec.value_at(row, i)
+                own = math.inf if own is None else own
+            best, best_j = own, None
+            for j in (i - 1, i + 1):
+                other = rows.get(j)
+                if other is None or not _truthy(other.get("success")) or (i, j) in tried:
+                    continue
+                v = spec.value_at(other, i)
+                if v is not None and v < best - NEIGHBOUR_RTOL * max(abs(best), 1e-12):
+                    best, best_j = v, j
+            if best_j is not None:
+                tried.add((i, best_j))
+                starts[i] = space.changes_from_values(rows[best_j]).tolist()
+                sources[i] = best_j
+        if not starts:
+            break
+        for new in _run(spec, sorted(starts), jobs, executor, starts=starts):
+            i = int(new["point"])
+            old = rows[i]
+            v_new = spec.value_at(new, i) if _truthy(new.get("success")) else None
+            v_old = spec.value_at(old, i) if _truthy(old.get("success")) else None
+            if v_new is not None and (v_old is None or v_new < v_old):
+                new["message"] = (
+                    f"{new.get('message', '')} (solved again from point {sources[i]}'s design)"
+                )
+                rows[i] = new
+                out.append(new)
+    return out
+
+
+def _truthy(v: Any) -> bool:
+    return str(v).lower() == "true"
 
 
 def _start_method() -> str:
@@ -361,13 +443,19 @@ def _run(
     jobs: int | None,
     executor: cf.Executor | None,
     previous: np.ndarray | None = None,
+    starts: Mapping[int, list[float]] | None = None,
 ):
-    """Yield rows as points finish (``previous``: continuation's start for the first point)."""
+    """Yield rows as points finish (``previous``: continuation's start for the first point;
+    ``starts``: a start design per point, first among the point's starts)."""
     if not todo:
         return
+    starts = starts or {}
     if executor is None and (jobs == 1 or len(todo) == 1):
         for i in todo:
-            row, E = solve_point(spec, i, previous if spec.continuation else None)
+            first = (
+                np.asarray(starts[i]) if i in starts else (previous if spec.continuation else None)
+            )
+            row, E = solve_point(spec, i, first)
             previous = E if E is not None else previous
             yield row
         return
@@ -378,7 +466,7 @@ def _run(
 
         n = min(jobs or os.cpu_count() or 1, len(todo))
         executor = cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context(_start_method()))
-    futures = {executor.submit(run_point, spec_json, i): i for i in todo}
+    futures = {executor.submit(run_point, spec_json, i, starts.get(i)): i for i in todo}
     try:
         for fut in cf.as_completed(futures):
             i = futures[fut]

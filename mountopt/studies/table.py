@@ -8,9 +8,14 @@ Columns (in this order):
 ``epsilon``                   epsilon sweep: the limit of the point (``S``, or |change| of
                               the limited group in its units)
 ``margin_hz``                 clear-band margin of the point (Hz)
+``max_size``                  force sweep: the size limit of the point (``S``)
 ``a``, ``b``                  weights used
 ``F``, ``S``, ``P``           band penalty, size of change, ``a F + b S`` (checked with eigh)
 ``n_in_band``                 frequencies strictly inside the band
+``peak_force_n``              peak RSS mount force over the operating range (fine grid), when
+                              the problem has excitations and a range
+``response_value``            the force redesign's measure (fine grid), ``refinements`` of its
+                              NLP grid
 ``f1_hz`` .. ``f6_hz``        natural frequencies of the final design, ascending
 ``max_change_position_m``, ``max_change_stiffness``, ``max_change_rates``,
 ``max_change_orientation_deg``
@@ -19,7 +24,10 @@ Columns (in this order):
 ``iterations``, ``solve_time_s``
 ``message``                   one line on what happened
 ``pareto``                    not dominated in (F, S) among successful rows (clearance
-                              sweeps: in (-margin, S)); empty until the sweep completes
+                              sweeps: in (-margin, S); force sweeps: in (force, S)), a design
+                              counted once; empty until the sweep completes
+``duplicate_of``              the first point with the same design (every parameter within
+                              1e-6 of a scale unit), else empty
 ``<mount>.position.x`` ...    the final value of every design parameter:
                               ``<mount>.position.{x,y,z}`` (m), ``<mount>.stiffness.factor``
                               and ``<mount>.rates.<axis>`` (rates / original rates),
@@ -49,12 +57,16 @@ BASE_COLUMNS = [
     "b_over_a",
     "epsilon",
     "margin_hz",
+    "max_size",
     "a",
     "b",
     "F",
     "S",
     "P",
     "n_in_band",
+    "peak_force_n",
+    "response_value",
+    "refinements",
     *FREQ_COLUMNS,
     *MAX_CHANGE_COLUMNS.values(),
     "status",
@@ -63,6 +75,7 @@ BASE_COLUMNS = [
     "solve_time_s",
     "message",
     "pareto",
+    "duplicate_of",
 ]
 
 
@@ -83,6 +96,7 @@ def result_row(spec: Any, index: int, settings: Mapping[str, Any], result: Any) 
         "b_over_a": settings["b"] / settings["a"] if spec.kind == "weights" else math.nan,
         "epsilon": settings["value"] if spec.kind == "epsilon" else math.nan,
         "margin_hz": settings["margin"],
+        "max_size": settings["value"] if spec.kind == "force" else math.nan,
         "a": settings["a"],
         "b": settings["b"],
         **result.to_row(),
@@ -125,12 +139,40 @@ def pareto_mask(
     return out
 
 
-def add_pareto(df: pd.DataFrame) -> pd.DataFrame:
-    """Fill the ``pareto`` column (see the module docs)."""
-    df = df.copy()
+#: Two rows are one design when every normalised change agrees to this.
+DUPLICATE_ATOL = 1e-6
+
+
+def duplicates(df: pd.DataFrame, space: Any) -> list[float]:
+    """Per row, the point of the first earlier row with the same design (else NaN)."""
+    cols = parameter_columns(space)
+    E = np.array([space.changes_from_values(r) for r in df[cols].to_dict(orient="records")])
+    ok = df["success"].astype(str).str.lower().eq("true").to_numpy()
+    out: list[float] = []
+    for i in range(len(df)):
+        first = math.nan
+        if ok[i]:
+            for j in range(i):
+                if ok[j] and np.max(np.abs(E[i] - E[j])) <= DUPLICATE_ATOL:
+                    first = float(df["point"].iloc[j])
+                    break
+        out.append(first)
+    return out
+
+
+def add_pareto(df: pd.DataFrame, space: Any = None) -> pd.DataFrame:
+    """Fill the ``pareto`` and ``duplicate_of`` columns (see the module docs)."""
+    df = df.sort_values("point").reset_index(drop=True)
     success = df["success"].astype(str).str.lower().eq("true")
+    if space is not None:
+        df["duplicate_of"] = duplicates(df, space)
+        success = success & df["duplicate_of"].isna()
     if (df["kind"] == "clearance").all():
         df["pareto"] = pareto_mask(-df["margin_hz"].astype(float), df["S"].astype(float), success)
+    elif (df["kind"] == "force").all():
+        df["pareto"] = pareto_mask(
+            df["response_value"].astype(float), df["S"].astype(float), success
+        )
     else:
         df["pareto"] = pareto_mask(df["F"].astype(float), df["S"].astype(float), success)
     return df

@@ -99,8 +99,9 @@ def _continued(problem: RedesignProblem, spec: SweepSpec, previous: np.ndarray) 
     return np.vstack([previous, others])
 
 
-def run_point(spec_json: str, index: int) -> dict[str, Any]:
-    """Entry point for executors: the spec as JSON text, the point index; returns the row."""
+def run_point(spec_json: str, index: int, start: list[float] | None = None) -> dict[str, Any]:
+    """Entry point for executors: the spec as JSON text, the point index and optionally a
+    start design (normalised changes, a list of numbers); returns the row."""
     spec = SweepSpec.from_json(spec_json)
-    row, _ = solve_point(spec, index)
+    row, _ = solve_point(spec, index, None if start is None else np.asarray(start, dtype=float))
     return row

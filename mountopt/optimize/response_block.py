@@ -1,0 +1,331 @@
+"""The forced response inside the NLP: lifted complex responses on an operating grid.
+
+CasADi has no complex type, so each grid slot (an operating point and one harmonic, with
+frequency ``w``, load ``Q`` and the mounts' complex rates ``k_eff = k_r + i k_i``) carries the
+real and imaginary parts of the C.G. motion ``x = x_r + i x_i`` as NLP variables, with the
+real 2x2 block form of ``(K*(E, w) - w^2 M) x = Q`` as equations::
+
+    sum_i D_i(E)^T Re(F_i) - w^2 M x_r = Q_r,    sum_i D_i(E)^T Im(F_i) - w^2 M x_i = Q_i,
+    F_i = k_eff,i(E, w) * (D_i(E) x)   (the mount forces, complex, local axes)
+
+written with the mount forces themselves (smaller than assembling ``K*``: the forces are the
+measure anyway). ``D_i(E)`` and the design's rate factors come from the same assembly and
+design space as the eigen blocks; frequencies, loads and the rate tables at the grid are NLP
+parameters, so one build serves any operating range with the same number of points. Every
+function is smooth; CasADi gives IPOPT exact first and second derivatives.
+
+``form="symbolic"`` instead solves the 12x12 real system inside the expression graph
+(``casadi.solve``), with no extra variables; the benchmark compares the two.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mountopt.errors import DesignError, did_you_mean
+from mountopt.model.assembly import mount_transform, rotation_matrix
+from mountopt.model.backend import CasadiOps
+from mountopt.model.dynamic_stiffness import deflection_maps, rate_tables, series
+from mountopt.model.system import MountSystem
+from mountopt.optimize.parameters import NLPParameter
+
+__all__ = [
+    "FINE_FACTOR",
+    "FORMS",
+    "MEASURES",
+    "STATISTICS",
+    "ResponseBlock",
+    "ResponseSettings",
+    "measure_values",
+    "statistic_of",
+]
+
+MEASURES = ("rss", "resultant", "acceleration", "mount")
+#: The independent check evaluates the response on a grid this many times finer than the
+#: NLP's, and on at least FINE_MIN_POINTS points (so a coarse NLP grid is checked finely too).
+FINE_FACTOR = 10
+FINE_MIN_POINTS = 401
+STATISTICS = ("peak", "mean_square")
+FORMS = ("lifted", "symbolic")
+
+
+@dataclass(frozen=True)
+class ResponseSettings:
+    """What the NLP sees of the forced response: axis, range, grid, excitation, measure."""
+
+    axis: str  # "rpm" or "frequency_hz"
+    range: tuple[float, float]
+    points: int
+    excitation: str | None = None
+    measure: str = "rss"
+    mount: str | None = None  # measure "mount"
+    point: tuple[float, float, float] | None = None  # measure "acceleration" (default C.G.)
+    statistic: str = "peak"
+    extra: tuple[float, ...] = ()  # operating points added by grid refinement
+
+    def __post_init__(self) -> None:
+        if self.measure not in MEASURES:
+            raise DesignError(
+                f"unknown force measure {self.measure!r}" + did_you_mean(self.measure, MEASURES)
+            )
+        if self.statistic not in STATISTICS:
+            raise DesignError(
+                f"unknown statistic {self.statistic!r}" + did_you_mean(self.statistic, STATISTICS)
+            )
+        if self.measure == "mount" and not self.mount:
+            raise DesignError("the measure 'mount' needs the mount's name (e.g. mount:3)")
+        if isinstance(self.points, bool) or not isinstance(self.points, int) or self.points < 2:
+            raise DesignError(f"NLP grid points must be an integer >= 2, got {self.points!r}")
+
+    @property
+    def values(self) -> np.ndarray:
+        grid = np.linspace(self.range[0], self.range[1], self.points)
+        return np.unique(np.concatenate([grid, np.asarray(self.extra, dtype=float)]))
+
+    @property
+    def fine_values(self) -> np.ndarray:
+        """The check's grid: :data:`FINE_FACTOR` times finer than the NLP's (at least
+        :data:`FINE_MIN_POINTS`), and the NLP's own points."""
+        n = max(FINE_FACTOR * (self.points - 1) + 1, FINE_MIN_POINTS)
+        fine = np.linspace(self.range[0], self.range[1], n)
+        return np.unique(np.concatenate([fine, self.values]))
+
+    def with_measure(self, measure: str, statistic: str = "peak") -> ResponseSettings:
+        import dataclasses
+
+        return dataclasses.replace(self, measure=measure, mount=None, statistic=statistic)
+
+    @property
+    def unit(self) -> str:
+        return "m/s^2" if self.measure == "acceleration" else "N"
+
+    def label(self) -> str:
+        what = {
+            "rss": "RSS mount force",
+            "resultant": "resultant support force",
+            "acceleration": "acceleration",
+            "mount": f"mount {self.mount} force",
+        }[self.measure]
+        return ("peak " if self.statistic == "peak" else "RMS ") + what
+
+
+def measure_values(response: Any, settings: ResponseSettings) -> np.ndarray:
+    """The squared measure at every operating point of a numpy
+    :class:`~mountopt.analysis.response.ForcedResponse` (what the NLP's rows compute)."""
+    if settings.measure == "rss":
+        return response.rss_mount_force_n**2
+    if settings.measure == "resultant":
+        return response.total_force_n**2
+    if settings.measure == "mount":
+        i = response.system.mount_names.index(settings.mount)
+        return sum(np.sum(np.abs(f[:, i]) ** 2, axis=1) for f in response.mount_forces_local)
+    where = settings.point or response.system.body.cg
+    acc = response.point(where, "acceleration")
+    return np.sum(acc.to_numpy() ** 2, axis=1)
+
+
+def statistic_of(values_sq: np.ndarray, grid: np.ndarray, statistic: str) -> float:
+    """Peak (``sqrt(max)``) or root-mean-square over the range (trapezoid) of a squared measure."""
+    if statistic == "peak":
+        return float(np.sqrt(np.max(values_sq)))
+    width = float(grid[-1] - grid[0])
+    return float(np.sqrt(np.trapezoid(values_sq, grid) / width))
+
+
+def _slot_rates(
+    factors: Sequence[Sequence[Any]], kr: Any, ki: Any, vc: Any, support: np.ndarray | None
+) -> tuple[list[Any], list[Any]]:
+    """Per mount, the 3 rate parts ``(Re, Im)`` of ``k_eff`` for design factors and base
+    rates of one slot (``kr = k(f)``, ``ki = k(f) eta(f)``, ``vc = w c``); numpy or CasADi."""
+    re, im = [], []
+    for i, f in enumerate(factors):
+        a = [f[ax] * kr[3 * i + ax] for ax in range(3)]
+        b = [f[ax] * ki[3 * i + ax] + vc[3 * i + ax] for ax in range(3)]
+        if support is not None and np.all(np.isfinite(support[i])):
+            pairs = [series(a[ax], b[ax], float(support[i][ax])) for ax in range(3)]
+            a, b = [p[0] for p in pairs], [p[1] for p in pairs]
+        re.append(a)
+        im.append(b)
+    return re, im
+
+
+class ResponseBlock:
+    """Lifted forced responses at every grid slot of a design space (see the module docs)."""
+
+    def __init__(self, ctx: Any, settings: ResponseSettings, form: str = "lifted") -> None:
+        import casadi as ca
+
+        from mountopt.analysis.response import frequency_response, harmonics
+
+        if form not in FORMS:
+            raise DesignError(f"unknown response form {form!r}" + did_you_mean(form, FORMS))
+        self.settings, self.form = settings, form
+        space = ctx.space
+        system: MountSystem = space.system
+        if settings.mount is not None and settings.mount not in system.mount_names:
+            raise DesignError(
+                f"unknown mount {settings.mount!r}"
+                + did_you_mean(settings.mount, system.mount_names)
+            )
+        self.grid = grid = settings.values
+        harm, _ = harmonics(system, settings.axis, grid, settings.excitation)
+        self.n_grid, self.n_harm, self.n_mounts = grid.size, len(harm), len(system.mounts)
+        n, slots = self.n_mounts, grid.size * len(harm)
+        tag = ctx.unique_name("resp")
+        self.W = NLPParameter(f"{tag}_w", (0.0,) * slots)
+        self.Q = NLPParameter(f"{tag}_q", (0.0,) * (12 * slots))  # re, im per slot
+        self.K = NLPParameter(f"{tag}_k", (0.0,) * (9 * n * slots))  # kr, ki, w c per slot
+        w_all, q_all, k_all = ctx.parameter(self.W), ctx.parameter(self.Q), ctx.parameter(self.K)
+        self.support = rate_tables(system, [0.0])[3]
+        # scales from the start design (orders of magnitude only)
+        start = frequency_response(
+            system, values=grid, excitation=settings.excitation, **{settings.axis: settings.range}
+        )
+        self.x_scale = np.array(
+            [max(float(np.abs(x[k]).max()), 1e-300) for k in range(grid.size) for x in start.x]
+        )
+        self.q_scale = np.array(
+            [max(float(np.abs(h.load[k]).max()), 1e-300) for k in range(grid.size) for h in harm]
+        )
+        positions, _, angles = space.design_arrays(ctx.E)
+        ops = CasadiOps()
+        maps = deflection_maps(positions, angles, system.body.cg, ops)
+        factors = space.factors(ctx.E)
+        mass = ca.DM(system.mass_matrix())
+        self._rotations = [rotation_matrix(a, ops) for a in angles]
+        y = ctx.add_variables(f"{tag}_x", 12 * slots, self._start) if form == "lifted" else None
+        self._ctx = ctx
+        self.slots: list[tuple[Any, Any, Any, list[Any], list[Any]]] = []  # w, xr, xi, F_r, F_i
+        for s_i in range(slots):
+            w = w_all[s_i]
+            qr, qi = q_all[12 * s_i : 12 * s_i + 6], q_all[12 * s_i + 6 : 12 * s_i + 12]
+            kk = k_all[9 * n * s_i : 9 * n * (s_i + 1)]
+            kr, ki = _slot_rates(factors, kk[: 3 * n], kk[3 * n : 6 * n], kk[6 * n :], self.support)
+            kr = [ca.vertcat(*r) for r in kr]
+            ki = [ca.vertcat(*r) for r in ki]
+            if form == "lifted":
+                xr = self.x_scale[s_i] * y[12 * s_i : 12 * s_i + 6]
+                xi = self.x_scale[s_i] * y[12 * s_i + 6 : 12 * s_i + 12]
+            else:
+                km_r = sum(
+                    (maps[i].T @ ca.diag(kr[i]) @ maps[i] for i in range(n)), ca.SX.zeros(6, 6)
+                )
+                km_i = sum(
+                    (maps[i].T @ ca.diag(ki[i]) @ maps[i] for i in range(n)), ca.SX.zeros(6, 6)
+                )
+                dyn = km_r - w**2 * mass
+                sol = ca.solve(ca.blockcat([[dyn, -km_i], [km_i, dyn]]), ca.vertcat(qr, qi))
+                xr, xi = sol[:6], sol[6:]
+            res_r = -(w**2) * (mass @ xr) - qr
+            res_i = -(w**2) * (mass @ xi) - qi
+            fr_all, fi_all = [], []
+            for i in range(n):
+                dr, di = maps[i] @ xr, maps[i] @ xi
+                fr = kr[i] * dr - ki[i] * di
+                fi = kr[i] * di + ki[i] * dr
+                fr_all.append(fr)
+                fi_all.append(fi)
+                res_r = res_r + maps[i].T @ fr
+                res_i = res_i + maps[i].T @ fi
+            if form == "lifted":
+                ctx.add_equalities(ca.vertcat(res_r, res_i) / self.q_scale[s_i])
+            self.slots.append((w, xr, xi, fr_all, fi_all))
+        self._measures: dict[Any, list[Any]] = {}
+        self._m_scales: dict[Any, float] = {}
+        self._start_response = start
+        ctx.add_derived_values(self.parameter_values)
+
+    def m_scale(self, settings: ResponseSettings) -> float:
+        """The scale of a measure: its largest squared value on the grid at the start design."""
+        key = (settings.measure, settings.mount, settings.point)
+        if key not in self._m_scales:
+            values = measure_values(self._start_response, settings)
+            self._m_scales[key] = max(float(values.max()), 1e-300)
+        return self._m_scales[key]
+
+    def grid_measure(self, settings: ResponseSettings) -> list[Any]:
+        """The squared measure of ``settings`` at every grid point, divided by its scale;
+        harmonics add as root-sum-square."""
+        import casadi as ca
+
+        key = (settings.measure, settings.mount, settings.point)
+        if key in self._measures:
+            return self._measures[key]
+        system = self._ctx.space.system
+        n = self.n_mounts
+        point_t = None
+        if settings.measure == "acceleration":
+            p = np.asarray(settings.point or system.body.cg, dtype=float)
+            point_t = ca.DM(mount_transform(p - np.asarray(system.body.cg)))
+        i_mount = system.mount_names.index(settings.mount) if settings.mount else None
+        per_slot = []
+        for w, xr, xi, fr, fi in self.slots:
+            if settings.measure == "rss":
+                m = sum(ca.sumsqr(fr[i]) + ca.sumsqr(fi[i]) for i in range(n))
+            elif settings.measure == "mount":
+                m = ca.sumsqr(fr[i_mount]) + ca.sumsqr(fi[i_mount])
+            elif settings.measure == "resultant":
+                rot = self._rotations
+                tr = sum((rot[i] @ fr[i] for i in range(n)), ca.SX.zeros(3, 1))
+                ti = sum((rot[i] @ fi[i] for i in range(n)), ca.SX.zeros(3, 1))
+                m = ca.sumsqr(tr) + ca.sumsqr(ti)
+            else:
+                m = w**4 * (ca.sumsqr(point_t @ xr) + ca.sumsqr(point_t @ xi))
+            per_slot.append(m / self.m_scale(settings))
+        h = self.n_harm
+        out = [sum(per_slot[k * h : k * h + h]) for k in range(self.n_grid)]
+        self._measures[key] = out
+        return out
+
+    def parameter_values(self, problem: Any) -> dict[NLPParameter, Any]:
+        """Slot frequencies, loads and base rates of a problem's grid (numpy, the analysis's)."""
+        from mountopt.analysis.response import harmonics
+
+        settings = problem.response_settings()
+        system = problem.system
+        grid = settings.values
+        if grid.size != self.n_grid:
+            raise DesignError(f"the NLP was built for {self.n_grid} grid points, not {grid.size}")
+        harm, _ = harmonics(system, settings.axis, grid, settings.excitation)
+        if len(harm) != self.n_harm:
+            raise DesignError("the excitations' harmonics changed: build the NLP again")
+        n = self.n_mounts
+        w = np.empty(self.n_grid * self.n_harm)
+        q = np.empty((w.size, 12))
+        k = np.empty((w.size, 9 * n))
+        for j, h in enumerate(harm):
+            slots = np.arange(self.n_grid) * self.n_harm + j
+            f = h.frequency_hz
+            k_tab, eta, c, _ = rate_tables(system, f)
+            k_tab = np.broadcast_to(k_tab, (f.size, n, 3))
+            w[slots] = 2 * np.pi * f
+            q[slots, :6], q[slots, 6:] = h.load.real, h.load.imag
+            k[slots, : 3 * n] = k_tab.reshape(f.size, -1)
+            k[slots, 3 * n : 6 * n] = (k_tab * eta).reshape(f.size, -1)
+            k[slots, 6 * n :] = (2 * np.pi * f[:, None, None] * c[None]).reshape(f.size, -1)
+        return {self.W: w, self.Q: q.ravel(), self.K: k.ravel()}
+
+    def _start(self, E0: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Lifted start values: the same equations solved with numpy at the start design."""
+        ctx = self._ctx
+        space = ctx.space
+        n = self.n_mounts
+        w_all, q_all, k_all = (ctx.value_in(p, h) for h in (self.W, self.Q, self.K))
+        positions, _, angles = space.design_arrays(E0)
+        maps = np.array(deflection_maps(positions, angles, space.system.body.cg))
+        factors = space.factors(E0)
+        mass = space.system.mass_matrix()
+        out = np.empty(12 * w_all.size)
+        for s_i, w in enumerate(w_all):
+            kk = k_all[9 * n * s_i : 9 * n * (s_i + 1)]
+            kr, ki = _slot_rates(factors, kk[: 3 * n], kk[3 * n : 6 * n], kk[6 * n :], self.support)
+            keff = np.array(kr) + 1j * np.array(ki)
+            dyn = np.einsum("na,naj,nak->jk", keff, maps, maps) - w**2 * mass
+            q = q_all[12 * s_i : 12 * s_i + 6] + 1j * q_all[12 * s_i + 6 : 12 * s_i + 12]
+            x = np.linalg.solve(dyn, q) / self.x_scale[s_i]
+            out[12 * s_i : 12 * s_i + 12] = np.concatenate([x.real, x.imag])
+        return out
