@@ -27,15 +27,24 @@ from mountopt.errors import (
     SolverError,
     UnrestrainedSystemError,
 )
-from mountopt.io.problem_file import dumps_problem, load_problem, loads_problem, save_problem
-from mountopt.io.registry import shipped_problems
 from mountopt.lazy import lazy_attributes
-from mountopt.model.system import DOF_LABELS, MOUNT_AXES, Body, LoadCase, Mount, MountSystem
 
 __version__ = "0.1.0"
 
-# Heavier parts, imported on first attribute access (PEP 562).
+# Everything with numpy and beyond loads on first attribute access (PEP 562), so that
+# `mountopt --version` and `import mountopt.errors` stay light.
 _LAZY = {
+    "dumps_problem": "mountopt.io.problem_file",
+    "load_problem": "mountopt.io.problem_file",
+    "loads_problem": "mountopt.io.problem_file",
+    "save_problem": "mountopt.io.problem_file",
+    "shipped_problems": "mountopt.io.registry",
+    "DOF_LABELS": "mountopt.model.system",
+    "MOUNT_AXES": "mountopt.model.system",
+    "Body": "mountopt.model.system",
+    "LoadCase": "mountopt.model.system",
+    "Mount": "mountopt.model.system",
+    "MountSystem": "mountopt.model.system",
     "ModalAnalysis": "mountopt.analysis.modal",
     "analyze": "mountopt.analysis.modal",
     "natural_frequencies": "mountopt.analysis.modal",
@@ -47,26 +56,15 @@ _LAZY = {
 }
 
 __all__ = [
-    "DOF_LABELS",
-    "MOUNT_AXES",
-    "Body",
     "DesignError",
     "InaccurateSolutionWarning",
     "InvalidSystemError",
-    "LoadCase",
-    "Mount",
-    "MountSystem",
     "MountoptError",
     "MountoptWarning",
     "ProblemFileError",
     "SolverError",
     "UnrestrainedSystemError",
     "__version__",
-    "dumps_problem",
-    "load_problem",
-    "loads_problem",
-    "save_problem",
-    "shipped_problems",
     *_LAZY,
 ]
 

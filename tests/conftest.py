@@ -69,3 +69,9 @@ def cli_subprocess(tmp_path):
         return CliResult(proc.returncode, proc.stdout, proc.stderr)
 
     return run
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _private_compile_cache(tmp_path_factory):
+    """Tests never read or fill the user's compiled-NLP cache (~/.cache/mountopt)."""
+    os.environ["MOUNTOPT_CACHE"] = str(tmp_path_factory.mktemp("compile-cache"))

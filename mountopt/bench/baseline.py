@@ -23,7 +23,7 @@ from mountopt.model.design import DesignSpace
 from mountopt.optimize.criterion import CLEARANCE_GUARD_HZ
 from mountopt.optimize.penalties import band_penalty, size_penalty
 
-__all__ = ["BaselineResult", "ScipyForceRedesign", "ScipyRedesign"]
+__all__ = ["SCIPY_SCRIPT", "BaselineResult", "ScipyForceRedesign", "ScipyRedesign"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -180,3 +180,51 @@ class ScipyForceRedesign:
         return BaselineResult(
             res.x[:n], bool(res.success), str(res.message), int(res.nit), self.evaluations, 0, dt
         )
+
+
+#: What a user writes instead of mountopt (numpy and scipy only): the V-6 clear-band redesign,
+#: all groups, SLSQP with finite differences from the given starts. Run as its own process
+#: by the whole-process benchmark; reads its data (the same design space and starts) from
+#: the JSON file named on its command line and prints the best sum E^2 that clears the band.
+SCIPY_SCRIPT = r"""
+import json, sys
+import numpy as np
+import scipy.linalg, scipy.optimize
+
+d = json.load(open(sys.argv[1]))
+M = np.array(d["mass"]); cg = np.array(d["cg"])
+P0, K0, A0 = (np.array(d[k]) for k in ("positions", "rates", "angles"))
+lo, hi = d["band"]; w_lo, w_hi = ((2 * np.pi * (lo - 1e-3)) ** 2, (2 * np.pi * (hi + 1e-3)) ** 2)
+n = len(P0)
+
+def rot(a):
+    x, y, z = np.radians(a)
+    cx, sx, cy, sy, cz, sz = np.cos(x), np.sin(x), np.cos(y), np.sin(y), np.cos(z), np.sin(z)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+def stiffness(E):
+    E = E.reshape(n, 7)
+    K = np.zeros((6, 6))
+    for i in range(n):
+        p = P0[i] + 0.01 * E[i, :3]; k = K0[i] * (1 + 0.1 * E[i, 3]); a = A0[i] + 10 * E[i, 4:]
+        R = rot(a); r = p - cg
+        S = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+        T = np.hstack([np.eye(3), -S])
+        K += T.T @ R @ np.diag(k) @ R.T @ T
+    return K
+
+def clear(E):
+    lam = scipy.linalg.eigh(stiffness(E), M, eigvals_only=True)
+    return (lam - w_lo) * (lam - w_hi) / w_hi ** 2
+
+best = np.inf
+for E0 in np.array(d["starts"]):
+    r = scipy.optimize.minimize(lambda E: E @ E, E0, method="SLSQP", options={"maxiter": 500},
+                                constraints=[{"type": "ineq", "fun": clear}])
+    if r.success and np.all(clear(r.x) >= -1e-9):
+        best = min(best, float(r.x @ r.x))
+print(json.dumps({"best": best}))
+"""

@@ -51,6 +51,9 @@ class Method:
             "solves": len(df),
             "success_rate": float(df["success"].mean()) if len(df) else math.nan,
             "median_time_s": float(df["time_s"].median()),
+            "mean_time_s": float(df["time_s"].mean()),
+            "p95_time_s": float(np.percentile(df["time_s"], 95)),
+            "total_time_s": float(df["time_s"].sum()),
             "max_time_s": float(df["time_s"].max()),
             "build_time_s": self.build_time_s,
             "median_evaluations": float(df["evaluations"].median()),
@@ -109,6 +112,7 @@ def _run_mountopt(
     method: str = "interval",
     hessian: str = "exact",
     label: str = "mountopt (IPOPT, exact derivatives)",
+    compile: bool | None = False,
 ) -> Method:
     from mountopt.criteria import RobustClearance
     from mountopt.optimize.solver import Redesign
@@ -121,7 +125,10 @@ def _run_mountopt(
         vary=vary,
         constraints=constraints,
         hessian=hessian,
+        compile=compile,
     )
+    if compile and not redesign.nlp.compiled:
+        label += " (no compiler: uncompiled)"
     build = time.perf_counter() - t0
     blocks = len(redesign.nlp.context.blocks)
     m = Method(name, label, redesign.space.size, blocks, build_time_s=build)
@@ -223,6 +230,20 @@ def case_optimizer(
                 starts,
                 hessian="limited-memory",
                 label="mountopt (IPOPT, L-BFGS Hessian)",
+            )
+        )
+        # compiled: the first build compiles (its time is the build column); the solves
+        # are timed on the cached library
+        _run_mountopt(name, system, kind, vary, starts[:1], compile=True)
+        out.append(
+            _run_mountopt(
+                name,
+                system,
+                kind,
+                vary,
+                starts,
+                compile=True,
+                label="mountopt (IPOPT, compiled NLP, cached)",
             )
         )
     out.append(_run_scipy(name, system, kind, vary, starts, robust))
@@ -439,7 +460,176 @@ def case_force(
     return out
 
 
-CASES = ("1", "2", "3", "4", "5", "6", "7", "8", "9")
+def case_process(n_starts: int, seed: int) -> list[dict[str, Any]]:
+    """10: what the user waits for: whole processes, mountopt's CLI against a plain scipy
+    script (numpy + scipy, SLSQP with finite differences), same starts, each timed from
+    launch to exit."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from mountopt.bench.baseline import SCIPY_SCRIPT
+    from mountopt.io.problem_file import load_problem
+    from mountopt.optimize.parallel import cores
+
+    system = load_problem("v6_diesel")
+    starts = _starts(system, ("position", "stiffness", "orientation"), n_starts, seed)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(tmp) / "v6.json"
+        data.write_text(
+            json.dumps(
+                {
+                    "mass": system.mass_matrix().tolist(),
+                    "cg": list(system.body.cg),
+                    "positions": system.positions.tolist(),
+                    "rates": system.rates.tolist(),
+                    "angles": system.orientations.tolist(),
+                    "band": list(BAND),
+                    "starts": starts.tolist(),
+                }
+            )
+        )
+        script = Path(tmp) / "scipy_redesign.py"
+        script.write_text(SCIPY_SCRIPT)
+        base = [sys.executable, "-m", "mountopt", "optimize", "v6_diesel", "--band", "9", "13.5"]
+        base += [
+            "--variant",
+            "clear-band",
+            "--starts",
+            str(n_starts),
+            "--seed",
+            str(seed),
+            "--json",
+        ]
+        env = dict(os.environ, PYTHONWARNINGS="ignore")
+        runs = [
+            ("scipy script (SLSQP, finite differences)", [sys.executable, str(script), str(data)]),
+            ("mountopt optimize --jobs 1", [*base, "--jobs", "1"]),
+            (f"mountopt optimize (--jobs {cores()}, the default)", base),
+            (f"mountopt optimize --compile (cached, --jobs {cores()})", [*base, "--compile"]),
+        ]
+        subprocess.run(
+            runs[-1][1], capture_output=True, env=env, check=False, cwd=tmp
+        )  # warm the cache
+        for label, cmd in runs:
+            t0 = time.perf_counter()
+            proc = subprocess.run(
+                cmd, capture_output=True, text=True, env=env, check=False, cwd=tmp
+            )
+            wall = time.perf_counter() - t0
+            try:
+                out = json.loads(proc.stdout)
+                best = out["best"] if "best" in out else float(np.sum(np.square(out["E"])))
+            except (ValueError, KeyError):
+                best = math.nan
+            rows.append(
+                {
+                    "case": f"10. whole process, {n_starts} starts",
+                    "method": label,
+                    "wall_time_s": wall,
+                    "best_objective": best,
+                }
+            )
+    base_wall = rows[0]["wall_time_s"]
+    for r in rows:
+        r["speedup_vs_scipy"] = base_wall / r["wall_time_s"]
+    return rows
+
+
+def _ring(n: int) -> Any:
+    """A synthetic machine on ``n`` mounts around it (rates scaled so the modes stay put)."""
+    from mountopt.model.system import Body, Mount, MountSystem
+
+    mounts = []
+    for i in range(n):
+        a = 2 * math.pi * i / n
+        r = 0.4 + 0.05 * (i % 3)
+        rates = tuple(np.array([2e5, 8e4, 6e4]) * 4 / n)
+        where = (r * math.cos(a), 0.7 * r * math.sin(a), -0.2 - 0.03 * (i % 2))
+        mounts.append(Mount(str(i + 1), where, rates, (0.0, -60.0 + 10 * (i % 4), math.degrees(a))))
+    body = Body(300.0, [[20, 0.5, 0], [0.5, 25, 1], [0, 1, 30]])
+    return MountSystem(body, tuple(mounts), name=f"ring{n}")
+
+
+def case_build(quick: bool) -> list[dict[str, Any]]:
+    """11: NLP build time against the size of the problem (all groups, clear-band), and the
+    force NLP against its operating grid."""
+    from mountopt.io.problem_file import load_problem
+    from mountopt.optimize.solver import Redesign
+
+    rows = []
+    for n in (4, 32) if quick else (4, 16, 32, 100, 300):
+        system = _ring(n)
+        t0 = time.perf_counter()
+        r = Redesign(system, "clear-band", compile=False)
+        rows.append(
+            {
+                "case": "11. NLP build",
+                "what": f"{n} mounts, all groups",
+                "variables": r.nlp.n_variables,
+                "build_time_s": time.perf_counter() - t0,
+            }
+        )
+    idle = load_problem("v6_diesel_idle")
+    for points in (11, 21) if quick else (11, 21, 41, 81):
+        t0 = time.perf_counter()
+        r = Redesign(idle, "force", max_size=4.0, grid_points=points, compile=False)
+        rows.append(
+            {
+                "case": "11. NLP build",
+                "what": f"force NLP, {points} grid points",
+                "variables": r.nlp.n_variables,
+                "build_time_s": time.perf_counter() - t0,
+            }
+        )
+    return rows
+
+
+def case_tail(seeds: int, n_starts: int) -> list[dict[str, Any]]:
+    """12: the iteration cap: converged starts' iterations, and the best objective of each
+    seed's multistart with the cap (200) and without it (IPOPT at 3000)."""
+    from mountopt.io.problem_file import load_problem
+    from mountopt.optimize.solver import DEFAULT_MAX_ITER, Redesign
+
+    system = load_problem("v6_diesel")
+    rows = []
+    for variant in ("clear-band", "penalty"):
+        capped = Redesign(system, variant, compile=False)
+        free = Redesign(system, variant, max_iter=3000, compile=False)
+        worst, lost, n_capped, iters, share = 0.0, 0, 0, [], []
+        for seed in range(seeds):
+            a = capped.solve(BAND, starts=n_starts, seed=seed, raise_on_failure=False)
+            b = free.solve(BAND, starts=n_starts, seed=seed, raise_on_failure=False)
+            worst = max(
+                worst,
+                abs(a.penalties.objective - b.penalties.objective)
+                / max(abs(b.penalties.objective), 1e-12),
+            )
+            ok_b = b.starts["success"]
+            lost += int((ok_b & ~a.starts["success"]).sum())
+            n_capped += int((a.starts["iterations"] >= DEFAULT_MAX_ITER).sum())
+            iters += b.starts.loc[ok_b, "iterations"].tolist()
+            t = b.starts["solve_time_s"]
+            share.append(float(t[b.starts["iterations"] > DEFAULT_MAX_ITER].sum() / t.sum()))
+        rows.append(
+            {
+                "case": f"12. iteration cap, {seeds} seeds x {n_starts} starts",
+                "method": variant,
+                "max_iterations_converged": int(max(iters)) if iters else 0,
+                "p99_iterations_converged": float(np.percentile(iters, 99)) if iters else 0.0,
+                "starts_capped": n_capped,
+                "converged_starts_lost": lost,
+                "time_share_beyond_cap": float(np.mean(share)),
+                "best_objective_change": worst,
+            }
+        )
+    return rows
+
+
+CASES = ("1", "2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "12")
 
 
 def run_benchmark(
@@ -511,6 +701,15 @@ def run_benchmark(
     if "8" in cases:
         log("case 8: forced response throughput")
         out["response"] = pd.DataFrame(case_response(100_000 if quick else 1_000_000))
+    if "10" in cases:
+        log("case 10: whole process")
+        out["process"] = pd.DataFrame(case_process(10 if quick else 100, seed))
+    if "11" in cases:
+        log("case 11: NLP build")
+        out["build"] = pd.DataFrame(case_build(quick))
+    if "12" in cases:
+        log("case 12: iteration cap")
+        out["tail"] = pd.DataFrame(case_tail(2 if quick else 20, 20 if quick else 100))
     return out
 
 
@@ -521,7 +720,9 @@ OPT_COLUMNS = (
     ("eig. problems", "eigenproblems", "{}"),
     ("success", "success_pct", "{:.0f} %"),
     ("median ms/solve", "median_ms", "{:.1f}"),
-    ("max ms", "max_ms", "{:.1f}"),
+    ("mean ms", "mean_ms", "{:.1f}"),
+    ("p95 ms", "p95_ms", "{:.1f}"),
+    ("all starts (s)", "total_time_s", "{:.2f}"),
     ("speed-up", "speedup_vs_baseline", "{:.1f}x"),
     ("median evals", "median_evaluations", "{:.0f}"),
     ("median iters", "median_iterations", "{:.0f}"),
@@ -552,6 +753,7 @@ def markdown(results: dict[str, pd.DataFrame]) -> str:
         for r in opt.to_dict(orient="records"):
             r["success_pct"] = 100 * r["success_rate"]
             r["median_ms"], r["max_ms"] = 1e3 * r["median_time_s"], 1e3 * r["max_time_s"]
+            r["mean_ms"], r["p95_ms"] = 1e3 * r["mean_time_s"], 1e3 * r["p95_time_s"]
             r["changes"] = (
                 f"{r['max_change_position_mm']:.1f}, {r['max_change_stiffness_pct']:.1f}, "
                 f"{r['max_change_orientation_deg']:.1f}"
@@ -593,6 +795,42 @@ def markdown(results: dict[str, pd.DataFrame]) -> str:
             ("designs per second", "designs_per_s", "{:,.0f}"),
         )
         lines += ["", *_md_table(tp.to_dict(orient="records"), cols)]
+    for part, cols in (
+        (
+            "process",
+            (
+                ("case", "case", "{}"),
+                ("run", "method", "{}"),
+                ("wall time (s)", "wall_time_s", "{:.2f}"),
+                ("vs scipy script", "speedup_vs_scipy", "{:.1f}x"),
+                ("best sum E^2", "best_objective", "{:.4g}"),
+            ),
+        ),
+        (
+            "build",
+            (
+                ("case", "case", "{}"),
+                ("problem", "what", "{}"),
+                ("NLP variables", "variables", "{}"),
+                ("build (s)", "build_time_s", "{:.2f}"),
+            ),
+        ),
+        (
+            "tail",
+            (
+                ("case", "case", "{}"),
+                ("variant", "method", "{}"),
+                ("most iterations of a converged start", "max_iterations_converged", "{}"),
+                ("starts stopped at the cap", "starts_capped", "{}"),
+                ("converged starts lost to the cap", "converged_starts_lost", "{}"),
+                ("time beyond the cap, uncapped", "time_share_beyond_cap", "{:.1%}"),
+                ("largest change of the best objective", "best_objective_change", "{:.1e}"),
+            ),
+        ),
+    ):
+        df = results.get(part)
+        if df is not None and not df.empty:
+            lines += ["", *_md_table(df.to_dict(orient="records"), cols)]
     rp = results.get("response")
     if rp is not None and not rp.empty:
         base = float(rp["points_per_s"].iloc[0])
@@ -631,13 +869,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--cases", nargs="+", default=list(CASES), choices=CASES, help="cases to run (default all)"
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the starts (default 0)")
-    p.add_argument("--out", default="bench.csv", help="CSV of the results (default bench.csv)")
+    p.add_argument("--out", default=None, help="also write the results as CSV here")
     p.add_argument("--force", action="store_true", help="overwrite --out")
     args = p.parse_args(argv)
     from pathlib import Path
 
-    out = Path(args.out)
-    if out.exists() and not args.force:
+    out = Path(args.out) if args.out else None
+    if out is not None and out.exists() and not args.force:
         print(
             f"mountopt bench: error: {out}: exists; pass --force to overwrite it", file=sys.stderr
         )
@@ -646,6 +884,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.quick, args.cases, args.seed, log=lambda s: print(s, file=sys.stderr)
     )
     print(markdown(results))
-    write_text_atomic(out, to_csv(results), overwrite=True)
-    print(f"\nwrote {out}", file=sys.stderr)
+    if out is not None:
+        write_text_atomic(out, to_csv(results), overwrite=True)
+        print(f"\nwrote {out}", file=sys.stderr)
     return 0

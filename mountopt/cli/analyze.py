@@ -5,9 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-import pandas as pd
-
 from mountopt.cli.tables import heading, table
 
 __all__ = ["add_parser", "format_analysis", "run"]
@@ -54,6 +51,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def format_analysis(result, extras: dict | None = None) -> str:
     """The analysis as readable text tables (``extras``: roll axes, Monte Carlo)."""
+    import numpy as np
+    import pandas as pd
+
     system = result.system
     out = [f"{system.title or system.name}  ({system.name})"]
     if system.source:

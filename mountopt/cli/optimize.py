@@ -6,8 +6,6 @@ import argparse
 import json
 import math
 
-import pandas as pd
-
 from mountopt.cli.options import add_problem_arguments, problem_options
 from mountopt.cli.tables import heading, table
 
@@ -24,6 +22,24 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_problem_arguments(p)
     p.add_argument("--verbose", action="store_true", help="show IPOPT's banner and iteration log")
     p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="worker processes for the starts (default: all cores)",
+    )
+    p.add_argument(
+        "--compile",
+        action="store_true",
+        help="compile the NLP with the system C compiler (cached on disk: once per machine)",
+    )
+    p.add_argument(
+        "--max-iter",
+        type=int,
+        default=None,
+        metavar="N",
+        help="IPOPT iterations per start (default 200: converged starts need at most 90)",
+    )
+    p.add_argument(
         "--out", metavar="NEW.toml", help="write the redesigned system as a problem file"
     )
     p.add_argument("--changes-csv", metavar="FILE.csv", help="write the table of changes as CSV")
@@ -39,6 +55,8 @@ def _fmt(v: float, unit: str) -> str:
 
 def format_result(result) -> str:
     """The redesign as readable tables (the paper's Tables 5-8)."""
+    import pandas as pd
+
     problem = result.problem
     out = [
         f"Redesign of {result.initial.name} ({problem.describe()})",
@@ -138,12 +156,18 @@ def run(args: argparse.Namespace) -> int:
 
             if Path(path).exists():
                 raise FileExistsError(f"{path}: exists; pass --force to overwrite it")
+    from mountopt.optimize.parallel import cores
+
+    solver = {"max_iter": args.max_iter} if args.max_iter is not None else {}
     result = optimize(
         system,
         starts=1 if args.starts is None else args.starts,
         seed=args.seed,
         raise_on_failure=False,
         verbose=args.verbose,
+        jobs=cores() if args.jobs is None else args.jobs,
+        compile=True if args.compile else None,
+        **solver,
         **options,
     )
     notes = []

@@ -6,9 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-
-import numpy as np
-import pandas as pd
+from typing import Any
 
 from mountopt.cli.tables import heading, table
 
@@ -86,6 +84,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def format_response(r) -> str:
     """Peaks and a thinned table of the forced response."""
+    import numpy as np
+
     s = r.system
     axis = "rpm" if r.axis == "rpm" else "Hz"
     lo, hi = float(r.values[0]), float(r.values[-1])
@@ -111,7 +111,7 @@ def format_response(r) -> str:
     return "\n".join(out)
 
 
-def _write_csv(path: str, df: pd.DataFrame, force: bool) -> None:
+def _write_csv(path: str, df: Any, force: bool) -> None:
     import io
     from pathlib import Path
 
@@ -142,6 +142,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_transient(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from mountopt.analysis.transient import run_up, shock
     from mountopt.errors import DesignError
     from mountopt.io.problem_file import load_problem

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
-
 from mountopt.cli.options import add_problem_arguments, problem_options
 
 __all__ = ["add_parser", "run", "run_pick"]
@@ -55,6 +53,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true", help="complete the missing points of FILE.csv")
     p.add_argument("--force", action="store_true", help="replace an existing FILE.csv")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--compile",
+        action="store_true",
+        help="compile the NLP (default: for sweeps of at least 1000 solves)",
+    )
     p.set_defaults(run=run)
 
     q = sub.add_parser("pick", help="write one row of a sweep CSV as a problem file")
@@ -66,6 +69,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from mountopt.io.problem_file import load_problem
     from mountopt.studies.sweep import sweep
 
@@ -87,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
             force=args.force,
             jobs=jobs,
             progress=False if args.quiet else None,
+            compile=True if args.compile else None,
             **options,
         )
     except KeyboardInterrupt:

@@ -43,7 +43,7 @@ def _lifted_static(ctx: Any, load: np.ndarray, name: str) -> Any:
 
     y = ctx.add_variables(f"y_{name}", 6, start)
     x = scale * y
-    ctx.add_equalities((space.stiffness_matrix(ctx.E) @ x - ca.DM(load)) / f_scale)
+    ctx.add_equalities((ctx.stiffness() @ x - ca.DM(load)) / f_scale)
     return x
 
 

@@ -163,9 +163,20 @@ def stiffness_matrix(
     ``positions`` are mount points in the problem's axes; ``cg`` is subtracted to give the
     arm ``r``. With numpy, every entry may carry leading batch dimensions.
     """
-    parts = mount_stiffness_matrices(positions, rates, angles_deg, cg, ops)
-    if not parts:
+    ops = ops or ops_for(*positions, *rates, *angles_deg, cg)
+    if not len(positions):
         raise ValueError("stiffness_matrix needs at least one mount")
+    if isinstance(ops, NumpyOps):
+        # numbers: all mounts as one more batch axis, one vectorised pass (the same formula)
+        arrays = [
+            np.broadcast_arrays(*[np.asarray(v, dtype=float) for v in seq])
+            for seq in (positions, rates, angles_deg)
+        ]
+        p, k, a = (np.stack(v, axis=0) for v in arrays)
+        p, k, a = np.broadcast_arrays(p, k, a)
+        r = p - np.asarray(cg, dtype=float)
+        return mount_stiffness_matrix(r, k, a, ops).sum(axis=0)
+    parts = mount_stiffness_matrices(positions, rates, angles_deg, cg, ops)
     total = parts[0]
     for km in parts[1:]:
         total = total + km

@@ -63,6 +63,9 @@ __all__ = [
 
 HESSIANS = ("exact", "limited-memory")
 MU_FLOOR = 1e-6
+#: Above this many mounts the stiffness matrix is lifted into the NLP (see
+#: :meth:`NLPContext.stiffness`).
+LIFT_MOUNTS = 8
 
 
 def default_ipopt_options() -> dict[str, Any]:
@@ -208,6 +211,8 @@ class NLPContext:
         self._derived: list[Callable[[Any], Mapping[NLPParameter, Any]]] = []
         self._responses: dict[Any, Any] = {}
         self._names: dict[str, int] = {}
+        self._stiffness: Any = None
+        self.lifted: tuple[Any, Any] | None = None
 
     @property
     def system(self) -> Any:
@@ -277,6 +282,51 @@ class NLPContext:
             raise DesignError(f"unknown NLP parameters: {sorted(unknown)}")
         parts = [h.vector(values[h]) for h in self._params]
         return np.concatenate(parts) if parts else np.zeros(0)
+
+    def stiffness(self) -> Any:
+        """``K(E)`` for the NLP's rows: the expression itself, or, for more than
+        :data:`LIFT_MOUNTS` mounts, 21 lifted variables (its upper triangle, scaled) with
+        ``K(E) = K`` as equations.
+
+        Why: every entry of ``K`` depends on every mount, so without the lifting every design
+        variable couples through the eigen equations to every other, the Hessian's colouring
+        needs a colour per variable and the build grows with the square of the mounts (0.4 s
+        at 4, 1.2 s at 32, 4.5 s at 100 mounts). Lifted, the design variables enter only
+        ``K(E) = K`` (second derivatives block-diagonal by mount) and it grows linearly
+        (0.6 s at 32, 4.3 s at 300). Below the threshold the direct form is kept: on the V-6
+        it converges in fewer iterations (median 9 against 14 for clear-band).
+        """
+        if self._stiffness is not None:
+            return self._stiffness
+        if len(self.space.system.mounts) <= LIFT_MOUNTS:
+            self._stiffness = self.space.stiffness_matrix(self.E)
+            return self._stiffness
+        return self._lift_stiffness()
+
+    def _lift_stiffness(self) -> Any:
+        import casadi as ca
+
+        system = self.space.system
+        k0 = system.stiffness_matrix()
+        iu = np.triu_indices(6)
+        top = float(np.abs(k0).max())
+        scale = np.maximum(np.abs(k0[iu]), 1e-3 * top)
+        expr = self.space.stiffness_matrix(self.E)
+        upper = ca.vertcat(*[expr[i, j] for i, j in zip(*iu, strict=True)])
+
+        def start(E0: np.ndarray, p: np.ndarray) -> np.ndarray:
+            return self.space.stiffness_matrix(E0)[iu] / scale  # numpy, the same assembly
+
+        k = self.add_variables("k", 21, start)
+        self.add_equalities(upper / ca.DM(scale) - k)
+        self.lifted = (k, upper / ca.DM(scale))  # for start values: k as a function of E
+        entries = k * ca.DM(scale)
+        K = ca.SX.zeros(6, 6)
+        for n_, (i, j) in enumerate(zip(*iu, strict=True)):
+            K[i, j] = entries[n_]
+            K[j, i] = entries[n_]
+        self._stiffness = K
+        return K
 
     def add_eigen_block(self, stiffness: Any, name: str) -> EigenBlock:
         """Lift ``K u = lambda M u`` for a stiffness expression ``K(E)`` into the NLP."""
@@ -367,6 +417,9 @@ class RedesignNLP:
         verbose: bool = False,
         scale: float | None = None,
         response_form: str = "lifted",
+        max_iter: int | None = None,
+        max_wall_time_s: float | None = None,
+        compile: bool | None = False,
     ) -> None:
         import casadi as ca
 
@@ -388,7 +441,7 @@ class RedesignNLP:
         self.context = ctx
         E = ctx.E
         n = space.size
-        main = ctx.add_eigen_block(space.stiffness_matrix(E), "design")
+        main = ctx.add_eigen_block(ctx.stiffness(), "design")
 
         # The core parameters first, in a fixed order.
         f_lo, f_hi = ctx.parameter(F_LO), ctx.parameter(F_HI)
@@ -462,7 +515,8 @@ class RedesignNLP:
         self.eigen_rows = len(lbg)
         for block in ctx.blocks:
             add(block.residuals(), 0.0, 0.0)
-            block.A_function = ca.Function(f"A_{block.name}", [E, ctx.p], [block.A])
+            a_of_e = block.A if ctx.lifted is None else ca.substitute(block.A, *ctx.lifted)
+            block.A_function = ca.Function(f"A_{block.name}", [E, ctx.p], [a_of_e])
 
         x = ca.vertcat(
             E, slack, bump, *[blk.variables for blk in ctx.blocks], *[v for v, _ in ctx.variables]
@@ -477,11 +531,22 @@ class RedesignNLP:
         opts = default_ipopt_options()
         if hessian == "limited-memory":
             opts["ipopt.hessian_approximation"] = "limited-memory"
+        if max_iter is not None:
+            opts["ipopt.max_iter"] = int(max_iter)
+        if max_wall_time_s is not None:
+            opts["ipopt.max_wall_time"] = float(max_wall_time_s)
         if verbose:
             opts.update({"ipopt.print_level": 5, "print_time": True, "ipopt.sb": "no"})
         opts.update(dict(ipopt_options or {}))
         nlp = {"x": x, "f": objective_expr, "g": ca.vertcat(*g_parts), "p": ctx.p}
-        self.solver = ca.nlpsol("mountopt_redesign", "ipopt", nlp, opts)
+        self.compiled = False
+        if compile is not False:
+            from mountopt.optimize.compiled import compiled_nlpsol
+
+            # None: a library from the cache if there is one, else the virtual machine
+            self.solver, self.compiled = compiled_nlpsol(nlp, opts, hessian, build=bool(compile))
+        else:
+            self.solver = ca.nlpsol("mountopt_redesign", "ipopt", nlp, opts)
         self._freq_functions = [
             ca.Function(f"f_{blk.name}", [x], [blk.frequencies()]) for blk in ctx.blocks
         ]

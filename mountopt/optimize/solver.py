@@ -9,7 +9,9 @@ each criterion's numpy check; the reported frequencies and penalties come from t
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import dataclasses
+import json
 import time
 import warnings
 from collections.abc import Mapping, Sequence
@@ -22,6 +24,7 @@ import pandas as pd
 from mountopt.errors import DesignError, InaccurateSolutionWarning, SolverError, did_you_mean
 from mountopt.model.design import DesignSpace
 from mountopt.model.system import MountSystem
+from mountopt.model.validate import nonnegative
 from mountopt.optimize import status as st
 from mountopt.optimize.check import FREQUENCY_CHECK_RTOL, CheckedDesign
 from mountopt.optimize.nlp import HESSIANS, RawSolve, RedesignNLP
@@ -51,6 +54,13 @@ MAX_REFINEMENTS = 5
 REFINE_POINTS = 3
 #: The NLP's lifted responses must agree with numpy on the NLP grid to this (relative).
 RESPONSE_CHECK_RTOL = 1e-5
+#: Iteration cap per start: over 300 seeded V-6 starts per variant, every converged start
+#: took at most 90 (clear-band) and 52 (penalty) iterations; the one that did not converge
+#: ran to the old cap of 1000 and took 22 % of the multistart's time.
+DEFAULT_MAX_ITER = 200
+#: Wall-time cap per start (s): a backstop for large NLPs, far above any converged start
+#: measured (the force NLP: about 0.3 s).
+DEFAULT_MAX_WALL_TIME_S = 30.0
 
 
 def start_points(
@@ -94,6 +104,18 @@ class SolverOptions:
     response_form : {"lifted", "symbolic"}
         The forced response in the NLP: lifted variables with the block equations as
         constraints (default), or a symbolic 12x12 solve (see the benchmark).
+    jobs : int
+        Worker processes for the starts (1: in this process). Each start's answer does not
+        depend on where it ran.
+    max_iter, max_wall_time_s
+        Caps per start (IPOPT's iterations and seconds): a start stopped by them is
+        ``iteration_limit`` in the start table, never dropped silently. Chosen from
+        measurements (the README's benchmark): converged starts on the V-6 needed at most
+        90 iterations over 300 starts; one in 100 ran on to 1000 without converging.
+    compile : bool or None
+        ``True``: build the NLP's functions as C with the system compiler, cached on disk
+        (:mod:`mountopt.optimize.compiled`; uncompiled, with a warning, where that fails).
+        ``None`` (default): use such a cached build where one exists. ``False``: never.
     """
 
     starts: int = 1
@@ -104,9 +126,21 @@ class SolverOptions:
     ipopt_options: Mapping[str, Any] = field(default_factory=dict)
     verbose: bool = False
     response_form: str = "lifted"
+    jobs: int = 1
+    max_iter: int = DEFAULT_MAX_ITER
+    max_wall_time_s: float = DEFAULT_MAX_WALL_TIME_S
+    compile: bool | None = None
 
     #: Options fixed when the NLP is built (the others apply per solve).
-    BUILD = ("hessian", "ipopt_options", "verbose", "response_form")
+    BUILD = (
+        "hessian",
+        "ipopt_options",
+        "verbose",
+        "response_form",
+        "max_iter",
+        "max_wall_time_s",
+        "compile",
+    )
 
     def __post_init__(self) -> None:
         if self.hessian not in HESSIANS:
@@ -114,6 +148,14 @@ class SolverOptions:
         if not isinstance(self.ipopt_options, Mapping):
             raise DesignError(f"ipopt_options: expected a mapping, got {self.ipopt_options!r}")
         object.__setattr__(self, "ipopt_options", dict(self.ipopt_options))
+        for name in ("jobs", "max_iter"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
+                raise DesignError(f"{name} must be a positive integer, got {v!r}")
+        nonnegative("max_wall_time_s", self.max_wall_time_s, positive=True)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
 
     @classmethod
     def option_names(cls) -> tuple[str, ...]:
@@ -230,6 +272,9 @@ class Redesign:
             ipopt_options=o.ipopt_options,
             verbose=o.verbose,
             response_form=o.response_form,
+            max_iter=o.max_iter,
+            max_wall_time_s=o.max_wall_time_s,
+            compile=o.compile,
         )
 
     # --- the built structure -----------------------------------------------------------
@@ -313,16 +358,12 @@ class Redesign:
         self._serves(problem)
         if problem.uses_band:
             problem.require_band()
-        space = problem.space
         values = self.nlp.values_for(problem)
-        checked = [
-            self._check(problem, self.nlp.solve(E0, values, space.lower, space.upper), values)
-            for E0 in seeds
-        ]
+        checked = self._solve_starts(problem, options, seeds, values)
         best, status = _best_start(checked)
         chosen = checked[best]
         n_ok = sum(c.status in st.SUCCESS_STATUSES for c in checked)
-        message = self._message(problem, status, chosen, len(checked), n_ok)
+        message = self._message(problem, status, chosen, checked, n_ok)
         reported = chosen
         if (
             n_ok == 0
@@ -364,6 +405,44 @@ class Redesign:
         if options.raise_on_failure and result.status in (st.FAILED, st.CHECK_FAILED):
             raise SolverError(f"redesign failed ({result.status}): {message}", result)
         return result
+
+    def _solve_starts(
+        self,
+        problem: RedesignProblem,
+        options: SolverOptions,
+        seeds: np.ndarray,
+        values: ParameterValues,
+    ) -> list[_Checked]:
+        """IPOPT and the check from every start: here, or spread over ``options.jobs``
+        worker processes (the same code runs there; the answers do not depend on where)."""
+        space = problem.space
+        jobs = min(options.jobs, len(seeds))
+        if jobs <= 1:
+            return [
+                self._check(problem, self.nlp.solve(E0, values, space.lower, space.upper), values)
+                for E0 in seeds
+            ]
+        from mountopt.optimize import parallel
+
+        key = problem.structure_key()
+        _BUILDS[key] = self  # inherited by forked workers; spawned ones build from the text
+        text = json.dumps({"problem": problem.to_dict(), "options": self.options.to_dict()})
+        chunks = np.array_split(np.arange(len(seeds)), min(len(seeds), 4 * jobs))
+        out: list[_Checked | None] = [None] * len(seeds)
+        pool = parallel.executor(jobs)
+        try:
+            futures = {
+                pool.submit(_worker_starts, key, text, seeds[c].tolist()): c
+                for c in chunks
+                if c.size
+            }
+            for fut in cf.as_completed(futures):
+                for i, d in zip(futures[fut], fut.result(), strict=True):
+                    out[i] = _checked_from_dict(d, self.nlp)
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+            _BUILDS.pop(key, None)
+        return [c for c in out if c is not None]
 
     def _check(self, problem: RedesignProblem, raw: RawSolve, values: ParameterValues) -> _Checked:
         """The independent check of one IPOPT run (eigh, then every criterion's numpy rows)."""
@@ -407,8 +486,7 @@ class Redesign:
     def _refinement(self, problem: RedesignProblem, c: _Checked) -> tuple[float, ...]:
         """Operating points to add: the fine grid's maxima above what the NLP grid sees (the
         objective's measure), and what the criteria ask for."""
-        design = c.design
-        assert design is not None  # every _Checked from _check carries its design
+        design = c.design or CheckedDesign(problem.space, c.raw.E, _settings_or_none(problem))
         out: list[float] = []
         if problem.variant == "force":
             settings = problem.response_settings()
@@ -520,10 +598,22 @@ class Redesign:
         )
 
     def _message(
-        self, problem: RedesignProblem, status: str, c: _Checked, n_starts: int, n_ok: int
+        self,
+        problem: RedesignProblem,
+        status: str,
+        c: _Checked,
+        checked: list[_Checked],
+        n_ok: int,
     ) -> str:
+        n_starts = len(checked)
         lo, hi = problem.band if problem.band is not None else (0.0, 0.0)
         starts = f"{n_ok} of {n_starts} starts converged"
+        capped = sum(c.raw.status == st.ITERATION_LIMIT for c in checked)
+        if capped:
+            starts += (
+                f", {capped} stopped at the cap ({self.options.max_iter} iterations or "
+                f"{self.options.max_wall_time_s:g} s)"
+            )
         if status in st.SUCCESS_STATUSES:
             if problem.variant == "clear-band":
                 edge = f" (margin {problem.margin:g} Hz)" if problem.margin else ""
@@ -562,6 +652,79 @@ class Redesign:
             if c.status in st.SUCCESS_STATUSES and (best is None or c.F < best.F):
                 best = c
         return best
+
+
+#: Builds a forked worker inherits from its parent (by structure key), and a worker's own.
+_BUILDS: dict[str, Redesign] = {}
+
+
+def _worker_starts(key: str, text: str, starts: list[list[float]]) -> list[dict[str, Any]]:
+    """In a worker: IPOPT and the check from each start; plain data back."""
+    if key not in _BUILDS:
+        d = json.loads(text)
+        problem = RedesignProblem.from_dict(d["problem"])
+        _BUILDS.clear()
+        _BUILDS[key] = Redesign(problem, options=SolverOptions(**{**d["options"], "jobs": 1}))
+    redesign = _BUILDS[key]
+    problem = RedesignProblem.from_dict(json.loads(text)["problem"])
+    values = redesign.nlp.values_for(problem)
+    space = problem.space
+    out = []
+    for E0 in starts:
+        raw = redesign.nlp.solve(np.asarray(E0), values, space.lower, space.upper)
+        c = redesign._check(problem, raw, values)
+        out.append(
+            {
+                "raw": _raw_to_dict(raw, redesign.nlp),
+                "status": c.status,
+                "frequencies_hz": c.frequencies_hz.tolist(),
+                "error_hz": c.error_hz,
+                "F": c.F,
+                "S": c.S,
+                "P": c.P,
+                "objective": c.objective,
+                "violations": list(c.violations),
+            }
+        )
+    return out
+
+
+def _checked_from_dict(d: dict[str, Any], nlp: RedesignNLP) -> _Checked:
+    return _Checked(
+        raw=_raw_from_dict(d["raw"], nlp),
+        status=d["status"],
+        frequencies_hz=np.asarray(d["frequencies_hz"], dtype=float),
+        error_hz=float(d["error_hz"]),
+        F=float(d["F"]),
+        S=float(d["S"]),
+        P=float(d["P"]),
+        objective=float(d["objective"]),
+        violations=tuple(d["violations"]),
+    )
+
+
+def _raw_to_dict(raw: RawSolve, nlp: RedesignNLP) -> dict[str, Any]:
+    d = {f.name: getattr(raw, f.name) for f in dataclasses.fields(raw)}
+    for k in ("E", "x", "nlp_frequencies_hz"):
+        d[k] = np.asarray(d[k]).tolist()
+    d["block_frequencies_hz"] = [np.asarray(b).tolist() for b in raw.block_frequencies_hz]
+    order = nlp.context.parameters
+    d["start_parameters"] = [
+        [order.index(h), np.asarray(v).tolist()] for h, v in raw.start_parameters.items()
+    ]
+    return d
+
+
+def _raw_from_dict(d: dict[str, Any], nlp: RedesignNLP) -> RawSolve:
+    order = nlp.context.parameters
+    d = dict(d)
+    for k in ("E", "x", "nlp_frequencies_hz"):
+        d[k] = np.asarray(d[k], dtype=float)
+    d["block_frequencies_hz"] = tuple(np.asarray(b, dtype=float) for b in d["block_frequencies_hz"])
+    d["start_parameters"] = {
+        order[i]: (tuple(v) if isinstance(v, list) else v) for i, v in d["start_parameters"]
+    }
+    return RawSolve(**d)
 
 
 def _best_start(checked: list[_Checked]) -> tuple[int, str]:

@@ -94,6 +94,7 @@ class SweepSpec:
     continuation: bool = False
     starts: int = 1
     seed: int = 0
+    compile: bool | None = None  # how the NLP runs (not what it finds): not a resume setting
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -185,6 +186,7 @@ class SweepSpec:
             "continuation": self.continuation,
             "starts": self.starts,
             "seed": self.seed,
+            "compile": self.compile,
         }
 
     def to_json(self) -> str:
@@ -202,6 +204,7 @@ class SweepSpec:
             continuation=bool(d.get("continuation", False)),
             starts=int(d.get("starts", 1)),
             seed=int(d.get("seed", 0)),
+            compile=d.get("compile"),
         )
 
     @classmethod
@@ -211,6 +214,7 @@ class SweepSpec:
     def differences(self, other: SweepSpec) -> list[str]:
         """Settings in which two specs differ (for a refused resume)."""
         a, b = self.to_dict(), other.to_dict()
+        a.pop("compile"), b.pop("compile")
         pa, pb = a.pop("problem"), b.pop("problem")
         out = []
         for k in sorted(set(pa) | set(pb)):

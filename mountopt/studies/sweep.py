@@ -52,6 +52,10 @@ DEFAULT_SWEEP_STARTS = 5
 NEIGHBOUR_ROUNDS = 3
 #: "Better" means lower by more than this (relative), not by the solver's tolerance.
 NEIGHBOUR_RTOL = 1e-6
+#: A sweep of at least this many solves (points x starts) compiles its NLP unless told not
+#: to: compiling costs ~13 s once per machine (then cached) and halves each V-6 solve
+#: (16 -> 9 ms measured), so it pays from about 1,500 solves the first time, at once after.
+AUTO_COMPILE_SOLVES = 1000
 
 
 def metadata_path(csv_path: str | os.PathLike[str]) -> Path:
@@ -199,6 +203,7 @@ def sweep(
     jobs: int | None = 1,
     executor: cf.Executor | None = None,
     progress: bool | None = None,
+    compile: bool | None = None,
     **options: Any,
 ) -> SweepResult:
     """Run a trade-off sweep; one row per grid point.
@@ -235,6 +240,9 @@ def sweep(
         Run points on this executor instead (e.g. ``dask.distributed.Client.get_executor()``).
     progress : bool, optional
         Progress bar on stderr (default: only when stderr is a terminal).
+    compile : bool, optional
+        Compile the NLP (see :class:`~mountopt.optimize.solver.SolverOptions`); default: for
+        sweeps of at least :data:`AUTO_COMPILE_SOLVES` solves, else a cached build if any.
     **options
         Redesign options as in :func:`mountopt.optimize.optimize` (``vary``, ``mounts``,
         ``scales``, ``bounds``, ``weights``, ``deadband``, ``margin``, ``objective``,
@@ -291,6 +299,10 @@ def sweep(
         elif automatic_epsilon:
             value_range = _force_range(base, solver.starts, solver.seed)
         grid = default_grid(kind, n, value_range)
+    if compile is None and len(grid) * solver.starts >= AUTO_COMPILE_SOLVES:
+        from mountopt.optimize.compiled import compiler
+
+        compile = True if compiler() else None
     spec = SweepSpec(
         problem=base,
         kind=kind,
@@ -299,11 +311,12 @@ def sweep(
         continuation=bool(continuation),
         starts=int(solver.starts),
         seed=int(solver.seed),
+        compile=compile,
     )
     # validate every option before any file is touched, by building once here
     from mountopt.studies.worker import cached_redesign
 
-    space = cached_redesign(spec.point_problem(0)).space
+    space = cached_redesign(spec.point_problem(0), spec.compile).space
     columns = columns_for(space)
 
     done: set[int] = set()
@@ -423,20 +436,6 @@ def _truthy(v: Any) -> bool:
     return str(v).lower() == "true"
 
 
-def _start_method() -> str:
-    """``fork`` when it is safe (one thread in this process): workers start in milliseconds
-    with everything imported (a 50-point sweep on 2 cores: 0.25 s against 0.81 s with
-    ``spawn``). With other threads alive (Jupyter, Dask) a fork could copy a held lock:
-    ``forkserver`` where it exists, else ``spawn``."""
-    import multiprocessing as mp
-    import threading
-
-    methods = mp.get_all_start_methods()
-    if "fork" in methods and threading.active_count() == 1:
-        return "fork"
-    return "forkserver" if "forkserver" in methods else "spawn"
-
-
 def _run(
     spec: SweepSpec,
     todo: list[int],
@@ -462,10 +461,10 @@ def _run(
     spec_json = spec.to_json()
     own = executor is None
     if own:
-        import multiprocessing as mp
+        from mountopt.optimize.parallel import cores
+        from mountopt.optimize.parallel import executor as pool
 
-        n = min(jobs or os.cpu_count() or 1, len(todo))
-        executor = cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context(_start_method()))
+        executor = pool(min(jobs or cores(), len(todo)))
     futures = {executor.submit(run_point, spec_json, i, starts.get(i)): i for i in todo}
     try:
         for fut in cf.as_completed(futures):

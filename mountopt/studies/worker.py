@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from mountopt.optimize.problem import RedesignProblem
-from mountopt.optimize.solver import Redesign, start_points
+from mountopt.optimize.solver import Redesign, SolverOptions, start_points
 from mountopt.studies.spec import SweepSpec
 from mountopt.studies.table import result_row
 
@@ -30,13 +30,13 @@ _CACHE: dict[str, Redesign] = {}
 CLEAR_STEP_F = 1e-6
 
 
-def cached_redesign(problem: RedesignProblem) -> Redesign:
+def cached_redesign(problem: RedesignProblem, compile: bool | None = None) -> Redesign:
     """The process's build for ``problem``'s structure (one build per structure)."""
-    key = problem.structure_key()
+    key = f"{problem.structure_key()}|{compile}"
     if key not in _CACHE:
         if len(_CACHE) >= 4:  # one sweep at a time per worker is the common case
             _CACHE.clear()
-        _CACHE[key] = Redesign(problem)
+        _CACHE[key] = Redesign(problem, options=SolverOptions(compile=compile))
     return _CACHE[key]
 
 
@@ -48,7 +48,7 @@ def solve_point(
     t0 = time.perf_counter()
     try:
         problem = spec.point_problem(index)
-        redesign = cached_redesign(problem)
+        redesign = cached_redesign(problem, spec.compile)
         common = {
             "starts": spec.starts,
             "seed": spec.seed,
@@ -68,7 +68,7 @@ def solve_point(
             )
             if spec.kind == "epsilon" and result.success and result.F <= CLEAR_STEP_F:
                 clear = problem.replace(variant="clear-band")
-                cleared = cached_redesign(clear).solve(
+                cleared = cached_redesign(clear, spec.compile).solve(
                     clear.band,
                     max_size=clear.max_size,
                     bounds=clear.bounds,

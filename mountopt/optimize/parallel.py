@@ -1,0 +1,83 @@
+"""Worker processes for multistarts and sweeps: IPOPT does not gain from threads, processes do.
+
+Work goes to workers as text (JSON of the problem and the options, lists of numbers for the
+starts), never as pickles of user objects. Where a plain ``fork`` is safe (one thread alive in
+this process) the workers inherit the already-built NLP and start in milliseconds; otherwise
+(``forkserver`` or ``spawn``: Jupyter, Dask) each worker builds it once from the text.
+Workers exit when their parent dies (Linux: ``PR_SET_PDEATHSIG``), so a killed run leaves no
+orphans.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import os
+import signal
+import threading
+from collections.abc import Callable
+from typing import Any
+
+__all__ = ["cores", "die_with_parent", "executor", "start_method"]
+
+
+def cores() -> int:
+    """Cores this process may use (the affinity mask where there is one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def start_method() -> str:
+    """``fork`` when it is safe (one thread in this process): workers start in milliseconds
+    with everything imported (a 50-point sweep on 2 cores: 0.25 s against 0.81 s with
+    ``spawn``). With other threads alive (Jupyter, Dask) a fork could copy a held lock:
+    ``forkserver`` where it exists, else ``spawn``."""
+    import multiprocessing as mp
+
+    methods = mp.get_all_start_methods()
+    if "fork" in methods and threading.active_count() == 1:
+        return "fork"
+    return "forkserver" if "forkserver" in methods else "spawn"
+
+
+def die_with_parent() -> None:
+    """In a worker: end this process when the parent dies (Linux), and let SIGINT reach
+    the parent only (it stops the run and cancels the work)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, signal.SIGTERM)
+        if os.getppid() == 1:  # the parent died before prctl took effect
+            os._exit(1)
+    except (OSError, AttributeError):  # not Linux: workers end when their queue closes
+        pass
+
+
+def executor(
+    jobs: int, initializer: Callable[..., None] | None = None, initargs: tuple[Any, ...] = ()
+) -> cf.ProcessPoolExecutor:
+    """A process pool of ``jobs`` workers that die with their parent."""
+    import multiprocessing as mp
+
+    return cf.ProcessPoolExecutor(
+        max_workers=jobs,
+        mp_context=mp.get_context(start_method()),
+        initializer=_Init(initializer),
+        initargs=initargs,
+    )
+
+
+class _Init:
+    """Picklable worker initialiser: die with the parent, then the caller's own."""
+
+    def __init__(self, fn: Callable[..., None] | None) -> None:
+        self.fn = fn
+
+    def __call__(self, *args: Any) -> None:
+        die_with_parent()
+        if self.fn is not None:
+            self.fn(*args)
