@@ -69,11 +69,15 @@ def test_reported_peak_comes_from_the_fine_grid(force_same_size):
 
 def test_coarse_grid_is_refined(idle):
     """With 4 grid points the optimiser hides the peak between them; the fine check finds it,
-    points are added and the problem solved again until the grid agrees."""
+    the grid's points move there (same size: no new build) and the problem is solved again
+    until the grid agrees."""
     r = optimize(idle, variant="force", max_size=2.0, grid_points=4, starts=2)
     assert r.success
     assert r.response.refinements >= 1
-    assert r.response.nlp_points > 4
+    assert r.response.nlp_points == 4
+    grid = np.asarray(r.problem.nlp_grid)
+    assert not np.allclose(grid, np.linspace(*IDLE, 4))
+    assert grid[0] == IDLE[0] and grid[-1] == IDLE[1]  # the range's ends stay
     assert r.response.value == pytest.approx(fine_peak(r.final), rel=1e-3)
 
 

@@ -12,7 +12,7 @@ import pandas as pd
 from mountopt.analysis.static import StaticDeflection, static_deflection
 from mountopt.model import eigen
 from mountopt.model.assembly import mount_deflections
-from mountopt.model.restraint import check_conditioning, check_restrained
+from mountopt.model.restraint import check_conditioning, check_finite, check_restrained
 from mountopt.model.system import DOF_LABELS, DOF_NAMES, MOUNT_AXES, MountSystem
 
 __all__ = [
@@ -230,7 +230,15 @@ def analyze(system: MountSystem, *, check: bool = True) -> ModalAnalysis:
     >>> result.frequencies_hz.round(2).tolist()
     [4.47, 5.97, 7.48, 9.87, 12.27, 16.45]
     """
+    if not isinstance(system, MountSystem):
+        from mountopt.errors import ArgumentTypeError
+
+        hint = " (load it first: mountopt.load_problem(...))" if isinstance(system, str) else ""
+        raise ArgumentTypeError(
+            f"analyze: expected a MountSystem, got {type(system).__name__}{hint}"
+        )
     if check:
+        check_finite(system)
         check_restrained(system)
         check_conditioning(system)
     lam, u = solve_modes(system.mass_matrix(), system.stiffness_matrix())

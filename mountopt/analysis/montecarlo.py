@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mountopt.analysis.batch import frequencies_batch
-from mountopt.errors import DesignError, did_you_mean
+from mountopt.analysis.batch import frequencies_batch, modes_batch
+from mountopt.errors import DesignError, check_count, check_seed, did_you_mean
 from mountopt.model.system import MountSystem
 from mountopt.model.validate import check_band
 
@@ -76,6 +76,7 @@ class MonteCarloResult:
     frequencies_hz: np.ndarray = field(repr=False)  # (samples, 6), ascending per sample
     band: tuple[float, float] | None
     seed: int | None
+    dominant_shares: np.ndarray | None = field(default=None, repr=False)  # (samples, 6)
 
     @property
     def samples(self) -> int:
@@ -106,6 +107,19 @@ class MonteCarloResult:
         if self.band is not None:
             df["p_in_band"] = self.mode_in_band_probability
         return df
+
+    @property
+    def share_summary(self) -> pd.DataFrame:
+        """Per mode (by frequency): the dominant DOF's energy share (%) across the samples:
+        mean, 1st and 5th percentiles, min."""
+        if self.dominant_shares is None:
+            raise DesignError("no energy shares: monte_carlo(..., shares=True)")
+        s = 100.0 * self.dominant_shares
+        q = np.percentile(s, [1, 5], axis=0)
+        return pd.DataFrame(
+            {"mean": s.mean(axis=0), "p1": q[0], "p5": q[1], "min": s.min(axis=0)},
+            index=pd.Index(range(1, 7), name="mode"),
+        )
 
     @property
     def mode_in_band_probability(self) -> np.ndarray:
@@ -140,7 +154,15 @@ class MonteCarloResult:
         if self.band is not None:
             out["band_hz"] = list(self.band)
             out["any_in_band_probability"] = self.any_in_band_probability
+        if self.dominant_shares is not None:
+            out["dominant_share_pct"] = self.share_summary.reset_index().to_dict(orient="list")
         return out
+
+
+#: Largest Monte Carlo: 10 million samples keep about 1 GB of results (frequencies and shares).
+MAX_SAMPLES = 10_000_000
+#: Numbers per drawn array in one chunk (about 16 MB): memory stays flat for any size.
+CHUNK_VALUES = 2_000_000
 
 
 def monte_carlo(
@@ -150,6 +172,7 @@ def monte_carlo(
     samples: int = 100_000,
     seed: int | None = 0,
     band: Sequence[float] | None = None,
+    shares: bool = True,
 ) -> MonteCarloResult:
     """Sample the natural frequencies under mount tolerances.
 
@@ -162,6 +185,9 @@ def monte_carlo(
         Number of samples and the seed of the generator.
     band : (lo, hi), optional
         Undesirable band, for the in-band probabilities.
+    shares : bool
+        Also the energy share of each mode's dominant DOF in every sample (decoupling under
+        tolerances; about twice the time of frequencies alone).
 
     Examples
     --------
@@ -175,31 +201,50 @@ def monte_carlo(
         if isinstance(tolerances, Tolerances)
         else (Tolerances() if tolerances is None else Tolerances.from_mapping(tolerances))
     )
-    if not isinstance(samples, int) or samples < 1:
-        raise DesignError(f"samples must be a positive integer, got {samples!r}")
+    samples = check_count("samples", samples, MAX_SAMPLES, "the results alone would take gigabytes")
+    check_seed(seed)
     if band is not None:
         band = check_band(band)
     rng = np.random.default_rng(seed)
     n = len(system.mounts)
-    shape = (samples, n, 3)
-    rates = (
-        system.rates[None] * (1.0 + tol.stiffness * tol.draw(rng, shape)) if tol.stiffness else None
-    )
-    positions = (
-        system.positions[None] + tol.position * tol.draw(rng, shape) if tol.position else None
-    )
-    angles = (
-        system.orientations[None] + tol.orientation * tol.draw(rng, shape)
-        if tol.orientation
-        else None
-    )
-    if rates is None and positions is None and angles is None:
-        rates = np.broadcast_to(system.rates[None], shape)
-    if rates is not None:
-        rates = np.clip(rates, 0.0, None)  # a normal draw can cross zero: no negative rates
-    f = frequencies_batch(system, positions=positions, rates=rates, orientations=angles)
+    # draw and solve in chunks of about CHUNK_VALUES numbers per drawn array, so memory stays
+    # flat with samples and mounts (one generator, drawn in order: the chunk size is fixed
+    # for a problem, so a seed gives the same samples every time)
+    chunk = max(1, CHUNK_VALUES // (3 * n))
+    f = np.empty((samples, 6))
+    dominant = np.empty((samples, 6)) if shares else None
+    for start in range(0, samples, chunk):
+        stop = min(samples, start + chunk)
+        shape = (stop - start, n, 3)
+        rates = (
+            system.rates[None] * (1.0 + tol.stiffness * tol.draw(rng, shape))
+            if tol.stiffness
+            else None
+        )
+        positions = (
+            system.positions[None] + tol.position * tol.draw(rng, shape) if tol.position else None
+        )
+        angles = (
+            system.orientations[None] + tol.orientation * tol.draw(rng, shape)
+            if tol.orientation
+            else None
+        )
+        if rates is None and positions is None and angles is None:
+            rates = np.broadcast_to(system.rates[None], shape)
+        if rates is not None:
+            rates = np.clip(rates, 0.0, None)  # a normal draw can cross zero: no negative rates
+        if shares:
+            f[start:stop], _, dominant[start:stop] = modes_batch(
+                system, positions=positions, rates=rates, orientations=angles, assign=False
+            )
+        else:
+            f[start:stop] = frequencies_batch(
+                system, positions=positions, rates=rates, orientations=angles
+            )
+    if dominant is not None:
+        dominant.setflags(write=False)
     f.setflags(write=False)
-    return MonteCarloResult(system, tol, f, None if band is None else tuple(band), seed)
+    return MonteCarloResult(system, tol, f, None if band is None else tuple(band), seed, dominant)
 
 
 def tolerance_sensitivity(

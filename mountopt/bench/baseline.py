@@ -23,7 +23,13 @@ from mountopt.model.design import DesignSpace
 from mountopt.optimize.criterion import CLEARANCE_GUARD_HZ
 from mountopt.optimize.penalties import band_penalty, size_penalty
 
-__all__ = ["SCIPY_SCRIPT", "BaselineResult", "ScipyForceRedesign", "ScipyRedesign"]
+__all__ = [
+    "SCIPY_SCRIPT",
+    "BaselineResult",
+    "ScipyDERedesign",
+    "ScipyForceRedesign",
+    "ScipyRedesign",
+]
 
 TWO_PI = 2.0 * math.pi
 
@@ -228,3 +234,66 @@ for E0 in np.array(d["starts"]):
         best = min(best, float(r.x @ r.x))
 print(json.dumps({"best": best}))
 """
+
+
+class ScipyDERedesign:
+    """A redesign as the peer tools do it: scipy's differential evolution (global, no
+    derivatives) on the same normalised changes, bounds and constraints as mountopt's
+    problem (energy shares by the one-to-one assignment, separation, frequency range, band
+    clearance), each evaluation an eigh of the numpy assembly."""
+
+    def __init__(self, problem: Any) -> None:
+        self.problem = problem
+        self.space = problem.space
+        self.evaluations = 0
+
+    def _modes(self, E: np.ndarray) -> Any:
+        from mountopt.model.eigen import Modes
+
+        self.evaluations += 1
+        s = self.space
+        return Modes.of(s.stiffness_matrix(E), s.system.mass_matrix())
+
+    def _constraints(self, E: np.ndarray) -> np.ndarray:
+        """Every requirement as ``g >= 0``: shares - p, gaps - sep, f_max - f, band clearance."""
+        from mountopt.criteria import FrequencyRange, MinEnergyShare, MinSeparation
+
+        m = self._modes(E)
+        f = m.frequencies_hz
+        out = []
+        for c in self.problem.constraints:
+            if isinstance(c, MinEnergyShare):
+                out += list(m.own_shares - c.fraction)
+            elif isinstance(c, MinSeparation):
+                out += list(np.diff(f) - c.hz)
+            elif isinstance(c, FrequencyRange):
+                out += [f[0] - c.lo, c.hi - f[-1]]
+        lo, hi = self.problem.band
+        lo, hi = lo - CLEARANCE_GUARD_HZ, hi + CLEARANCE_GUARD_HZ
+        out += list((f - lo) * (f - hi) / hi**2)
+        return np.array(out)
+
+    def solve(self, seed: int, maxiter: int = 300) -> BaselineResult:
+        lower = np.maximum(self.space.lower, -10.0)  # DE needs finite bounds
+        upper = np.minimum(self.space.upper, 10.0)
+        self.evaluations = 0
+        t0 = time.perf_counter()
+        res = scipy.optimize.differential_evolution(
+            lambda E: float(E @ E),
+            list(zip(lower, upper, strict=True)),
+            constraints=scipy.optimize.NonlinearConstraint(self._constraints, 0.0, np.inf),
+            seed=seed,
+            maxiter=maxiter,
+            tol=1e-8,
+            polish=True,
+        )
+        dt = time.perf_counter() - t0
+        return BaselineResult(
+            res.x,
+            bool(res.success),
+            str(res.message),
+            int(res.nit),
+            self.evaluations,
+            self.evaluations,
+            dt,
+        )

@@ -77,7 +77,9 @@ class Method:
 def _largest(space: Any, E: np.ndarray) -> dict[str, float]:
     """Largest change per group, 0 for groups not varied (the table's three columns)."""
     largest = space.largest_changes(E)
-    return {g: largest.get(g, 0.0) for g in ("position", "stiffness", "orientation")}
+    out = {g: largest.get(g, 0.0) for g in ("position", "stiffness", "orientation")}
+    out["stiffness"] = max(out["stiffness"], largest.get("rates", 0.0))  # one column: rates
+    return out
 
 
 def _verify(
@@ -629,7 +631,92 @@ def case_tail(seeds: int, n_starts: int) -> list[dict[str, Any]]:
     return rows
 
 
-CASES = ("1", "2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "12")
+def three_mount_problem() -> Any:
+    """13's problem: the three-mount engine, rates +-50 % and positions in their boxes,
+    shares >= 85 %, modes 2 Hz apart, all below 30 Hz, the idle band clear."""
+    from mountopt.criteria import FrequencyRange, MinEnergyShare, MinSeparation
+    from mountopt.io.problem_file import load_problem
+    from mountopt.optimize.problem import RedesignProblem
+
+    return RedesignProblem(
+        load_problem("three_mount_engine"),
+        (18.75, 22.5),
+        variant="clear-band",
+        vary=("position", "rates"),
+        bounds={"rates": 0.5},
+        constraints=(MinEnergyShare(85), MinSeparation(2.0), FrequencyRange(0.0, 30.0)),
+    )
+
+
+def case_de(n_starts: int, n_de: int, seed: int, de_iterations: int = 300) -> list[Method]:
+    """13: the three-mount engine against differential evolution (the peer tools' method)."""
+    from mountopt.bench.baseline import ScipyDERedesign
+    from mountopt.optimize.check import CheckedDesign
+    from mountopt.optimize.parameters import ParameterValues
+    from mountopt.optimize.solver import Redesign
+
+    problem = three_mount_problem()
+    name = "13. three-mount engine, rates, boxes, shares >= 85 %, 2 Hz, < 30 Hz"
+    values = problem.parameter_values()
+
+    def verified(E: np.ndarray) -> tuple[bool, int]:
+        d = CheckedDesign(problem.space, E)
+        bad = [c for c in problem.criteria if c.check(d, ParameterValues(values))]
+        inside = (problem.space.lower - 1e-9 <= E).all() and (problem.space.upper + 1e-9 >= E).all()
+        f = d.frequencies_hz
+        return (not bad and bool(inside)), int(((f > 18.75) & (f < 22.5)).sum())
+
+    t0 = time.perf_counter()
+    redesign = Redesign(problem, compile=False)
+    m = Method(
+        name,
+        "mountopt (IPOPT, exact derivatives), one multistart",
+        problem.space.size,
+        1,
+        build_time_s=time.perf_counter() - t0,
+    )
+    for k in range(n_de):  # one multistart of n_starts per DE run, seeds alike
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = redesign.solve(starts=n_starts, seed=seed + k, raise_on_failure=False)
+        ok, n_in = verified(r.E)
+        m.solves.append(
+            {
+                "success": bool(r.success and ok),
+                "time_s": r.stats.total_time_s,
+                "evaluations": int(r.starts["evaluations"].sum()),
+                "iterations": int(r.starts["iterations"].sum()),
+                "objective": float(r.E @ r.E),
+                "F": 0.0,
+                "n_in_band": n_in,
+                **_largest(problem.space, r.E),
+            }
+        )
+    out = [m]
+    de = ScipyDERedesign(problem)
+    m = Method(name, "scipy differential evolution (with polish)", problem.space.size, 1)
+    for k in range(n_de):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = de.solve(seed + k, maxiter=de_iterations)
+        ok, n_in = verified(r.E)
+        m.solves.append(
+            {
+                "success": bool(ok),
+                "time_s": r.solve_time_s,
+                "evaluations": r.evaluations,
+                "iterations": r.iterations,
+                "objective": float(r.E @ r.E),
+                "F": 0.0,
+                "n_in_band": n_in,
+                **_largest(problem.space, r.E),
+            }
+        )
+    out.append(m)
+    return out
+
+
+CASES = ("1", "2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "12", "13")
 
 
 def run_benchmark(
@@ -682,6 +769,10 @@ def run_benchmark(
         methods += case_force(
             2 if quick else 10, seed, ("lifted",) if quick else ("lifted", "symbolic")
         )
+    if "13" in cases:
+        log("case 13: three-mount engine against differential evolution")
+        # --quick cuts DE to 20 generations (~10 s): the full run gives it 300
+        methods += case_de(10, 1 if quick else 5, seed, 20 if quick else 300)
     opt = pd.DataFrame([m.row() for m in methods])
     if not opt.empty:
         opt["speedup_vs_baseline"] = np.nan

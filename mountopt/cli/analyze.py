@@ -31,6 +31,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--tolerance",
         nargs="+",
+        action="extend",
         metavar="NAME=VALUE",
         help="Monte Carlo tolerances: stiffness=PCT (default 15), position=M, orientation=DEG",
     )
@@ -157,6 +158,12 @@ def format_analysis(result, extras: dict | None = None) -> str:
                 f"probability that some frequency lies in {mc.band[0]:g}-{mc.band[1]:g} Hz: "
                 f"{100 * mc.any_in_band_probability:.3f} %"
             )
+        if mc.dominant_shares is not None:
+            out += [
+                "",
+                "Energy share of each mode's dominant DOF across the samples (%):",
+                table(mc.share_summary, 1),
+            ]
         sens = extras.get("sensitivity")
         if sens is not None and not sens.empty:
             top = sens.sort_values("delta_f_hz", ascending=False).groupby("mode").head(1)

@@ -63,17 +63,23 @@ def add_problem_arguments(p: argparse.ArgumentParser, *, variant: bool = True) -
     p.add_argument(
         "--vary",
         nargs="+",
+        action="extend",
         default=None,
         metavar="GROUP",
         help="groups that may change: position stiffness rates orientation "
         "(default position stiffness orientation; rates = three factors per mount)",
     )
     p.add_argument(
-        "--mounts", nargs="+", metavar="NAME", help="mounts that may change (default all)"
+        "--mounts",
+        nargs="+",
+        action="extend",
+        metavar="NAME",
+        help="mounts that may change (default all)",
     )
     p.add_argument(
         "--fix",
         nargs="+",
+        action="extend",
         metavar="MOUNT.PARAM",
         help="hold coordinates at their start values: 1.x 3.theta_z 2.lateral, "
         "a mount's group (2.orientation) or a whole mount (2)",
@@ -81,6 +87,7 @@ def add_problem_arguments(p: argparse.ArgumentParser, *, variant: bool = True) -
     p.add_argument(
         "--link-rates",
         nargs="+",
+        action="extend",
         metavar="AXIS=AXIS",
         help="rates group: axes sharing one factor, e.g. lateral=fore_aft (a round bush)",
     )
@@ -94,6 +101,7 @@ def add_problem_arguments(p: argparse.ArgumentParser, *, variant: bool = True) -
     p.add_argument(
         "--scale",
         nargs="+",
+        action="extend",
         metavar="GROUP=VALUE",
         help="scale of one unit of change: position=0.01 (m) stiffness=0.1 rates=0.1 "
         "orientation=10 (deg)",
@@ -101,6 +109,7 @@ def add_problem_arguments(p: argparse.ArgumentParser, *, variant: bool = True) -
     p.add_argument(
         "--bound",
         nargs="+",
+        action="extend",
         metavar="GROUP=VALUE",
         help="hard limit on |change| per group, e.g. position=0.02 orientation=30",
     )
@@ -198,6 +207,7 @@ def add_criteria_arguments(p: argparse.ArgumentParser) -> None:
     c.add_argument(
         "--window",
         nargs="+",
+        action="extend",
         metavar="DOF=LO:HI",
         help="the mode dominated by DOF lies in LO..HI Hz, e.g. z=7:8.5 rx=14:20",
     )
@@ -210,10 +220,47 @@ def add_criteria_arguments(p: argparse.ArgumentParser) -> None:
     c.add_argument(
         "--max-deflection",
         nargs="+",
+        action="extend",
         metavar="KEY=VALUE",
         help="static deflection limits under gravity and the problem's load cases: "
         "x/y/z (m) and rx/ry/rz (deg) at the C.G., compression/lateral/fore_aft (m) "
         "at every mount",
+    )
+    c.add_argument(
+        "--robust-share",
+        type=float,
+        metavar="PCT",
+        help="every mode keeps PCT %% of its energy in its DOF at every corner of the "
+        "+-(--share-tolerance) %% stiffness box (checked inside the box by sampling)",
+    )
+    c.add_argument(
+        "--share-tolerance",
+        type=float,
+        default=10.0,
+        metavar="PCT",
+        help="the stiffness box of --robust-share, +-PCT %% on every mount (default 10)",
+    )
+    c.add_argument(
+        "--mode-order",
+        nargs="+",
+        action="extend",
+        metavar="DOF<DOF",
+        help="the mode dominated by one DOF below another's, e.g. z<ry (bounce below pitch)",
+    )
+    c.add_argument(
+        "--frequency-range",
+        nargs=2,
+        type=float,
+        metavar=("LO", "HI"),
+        help="every natural frequency within LO..HI Hz (e.g. 0 30: all modes below 30 Hz)",
+    )
+    c.add_argument(
+        "--rate-ratio",
+        nargs="+",
+        action="extend",
+        metavar="[MOUNT:]AXIS/AXIS=LO:HI",
+        help="rate ratios per mount (or all), e.g. lateral/compression=0.2:0.6 "
+        "2:fore_aft/compression=0.3:0.5",
     )
     c.add_argument(
         "--max-force",
@@ -267,6 +314,38 @@ def criteria_from_args(args: argparse.Namespace) -> list[Any]:
         out.append(criteria.RollAxisAlignment(args.roll_axis_angle))
     if args.max_force is not None:
         out.append(criteria.MaxForce(args.max_force))
+    if args.robust_share is not None:
+        out.append(criteria.RobustDecoupling(args.robust_share, args.share_tolerance / 100.0))
+    if args.mode_order:
+        out.append(criteria.ModeOrder(args.mode_order))
+    if args.frequency_range is not None:
+        out.append(criteria.FrequencyRange(*args.frequency_range))
+    out.extend(_rate_ratios(args.rate_ratio or []))
+    return out
+
+
+def _rate_ratios(items: list[str]) -> list[Any]:
+    """``[MOUNT:]NUM/DEN=LO:HI`` -> RateRatio criteria."""
+    from mountopt.criteria import RateRatio
+
+    out = []
+    for item in items:
+        head, sep, rng = item.partition("=")
+        lo, sep2, hi = rng.partition(":")
+        mount, colon, axes = head.rpartition(":")
+        num, slash, den = axes.partition("/")
+        if not (sep and sep2 and slash):
+            raise DesignError(
+                f"--rate-ratio expects [MOUNT:]AXIS/AXIS=LO:HI (e.g. lateral/compression=0.2:0.6), "
+                f"got {item!r}"
+            )
+        try:
+            lo_v, hi_v = float(lo), float(hi)
+        except ValueError:
+            raise DesignError(
+                f"--rate-ratio {head}: LO and HI must be numbers, got {rng!r}"
+            ) from None
+        out.append(RateRatio(num.strip(), den.strip(), lo_v, hi_v, [mount] if colon else None))
     return out
 
 

@@ -9,9 +9,10 @@ numpy/scipy, and reports a row per item in ``result.constraints``.
 write your own; :func:`row` makes a report row.
 """
 
-from mountopt.criteria.decoupling import MinEnergyShare
+from mountopt.criteria.decoupling import MinEnergyShare, RobustDecoupling
 from mountopt.criteria.force import MaxForce
-from mountopt.criteria.frequencies import FrequencyWindows, MinSeparation
+from mountopt.criteria.frequencies import FrequencyRange, FrequencyWindows, MinSeparation, ModeOrder
+from mountopt.criteria.rates import RateRatio
 from mountopt.criteria.robust import RobustClearance
 from mountopt.criteria.static import RollAxisAlignment, StaticDeflectionLimits
 from mountopt.optimize.criterion import (
@@ -26,11 +27,15 @@ from mountopt.optimize.criterion import (
 __all__ = [
     "BandClearance",
     "Criterion",
+    "FrequencyRange",
     "FrequencyWindows",
     "MaxForce",
     "MinEnergyShare",
     "MinSeparation",
+    "ModeOrder",
+    "RateRatio",
     "RobustClearance",
+    "RobustDecoupling",
     "RollAxisAlignment",
     "SizeLimit",
     "StaticDeflectionLimits",

@@ -16,27 +16,40 @@ import numpy as np
 from mountopt.model.eigen import assign_modes
 from mountopt.optimize.parameters import NLPParameter
 
-__all__ = ["ASSIGNMENT", "assignment_matrix", "start_assignment", "symbolic_shares"]
+__all__ = [
+    "ASSIGNMENT",
+    "assignment_handle",
+    "assignment_matrix",
+    "start_assignment",
+    "symbolic_shares",
+]
 
-#: ``W`` flattened row by row: ``W[k, d] = 1`` if lifted column ``k`` is DOF ``d``.
-ASSIGNMENT = NLPParameter(
-    "assignment", tuple(np.eye(6).ravel().tolist()), "lifted column k is DOF d (6x6, row-major)"
-)
+
+def assignment_handle(block: str = "design") -> NLPParameter:
+    """``W`` of a lifted block, flattened row by row: ``W[k, d] = 1`` if its column ``k`` is
+    DOF ``d``."""
+    name = "assignment" if block == "design" else f"assignment_{block}"
+    return NLPParameter(name, tuple(np.eye(6).ravel().tolist()), "lifted column k is DOF d")
 
 
-def start_assignment(start: Any) -> dict[NLPParameter, tuple[float, ...]]:
-    """The assignment parameter at a start point (its lifted columns' energy shares)."""
-    dof = assign_modes(start.shares)
+#: The main (design) block's assignment.
+ASSIGNMENT = assignment_handle()
+
+
+def start_assignment(start: Any, block: str = "design") -> dict[NLPParameter, tuple[float, ...]]:
+    """The assignment parameter of a block at a start point (its columns' energy shares)."""
+    shares = start.shares if block == "design" else start.block_shares(block)
+    dof = assign_modes(shares)
     w = np.zeros((6, 6))
     w[np.arange(6), dof] = 1.0
-    return {ASSIGNMENT: tuple(w.ravel().tolist())}
+    return {assignment_handle(block): tuple(w.ravel().tolist())}
 
 
-def assignment_matrix(ctx: Any) -> Any:
-    """6x6 SX matrix ``W[k, d]`` of the assignment parameter."""
+def assignment_matrix(ctx: Any, block: str = "design") -> Any:
+    """6x6 SX matrix ``W[k, d]`` of a block's assignment parameter."""
     import casadi as ca
 
-    w = ctx.parameter(ASSIGNMENT)
+    w = ctx.parameter(assignment_handle(block))
     return ca.vertcat(*[w[6 * k : 6 * k + 6].T for k in range(6)])
 
 

@@ -7,13 +7,14 @@ from collections.abc import Iterable
 from typing import Any
 
 from mountopt.criteria.assignment import assignment_matrix, start_assignment, symbolic_shares
+from mountopt.criteria.robust import stiffness_tolerance
 from mountopt.errors import DesignError
 from mountopt.model.system import DOF_LABELS, DOF_NAMES
 from mountopt.optimize.check import CheckedDesign
 from mountopt.optimize.criterion import Criterion, Row, row
 from mountopt.optimize.parameters import NLPParameter, ParameterValues
 
-__all__ = ["SHARE_ATOL", "MinEnergyShare"]
+__all__ = ["SHARE_ATOL", "MinEnergyShare", "RobustDecoupling"]
 
 #: Checks on the final design allow this much (fractions of energy): ten times IPOPT's
 #: feasibility tolerance, far below engineering resolution.
@@ -79,3 +80,112 @@ class MinEnergyShare(Criterion):
             )
             for k in range(6)
         ]
+
+
+#: Samples of the tolerance box in the check of robust decoupling (seeded: the same check
+#: every time).
+BOX_SAMPLES = 2000
+
+
+def _percent(value: Any, what: str) -> float:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or not 0 < value < 100
+    ):
+        raise DesignError(f"{what} must be a percentage between 0 and 100, got {value!r}")
+    return float(value)
+
+
+class RobustDecoupling(Criterion):
+    """Every mode keeps ``percent`` of its energy in its own DOF at every corner of the
+    ``+-tolerance`` box on each mount's stiffness factor (the rubber's spread).
+
+    Form: the corners. One lifted eigenproblem per corner (``2^n``: 8 for three mounts, 16
+    for four), each with its own one-to-one assignment at the start and the same smooth share
+    rows as :class:`MinEnergyShare`. Why corners: exact where they hold, with no
+    linearisation of eigenvectors (which is poor where modes come close, the case that
+    matters); frequencies are monotone in the rates, energy shares are not, so the check also
+    samples the whole box (:data:`BOX_SAMPLES` seeded points) and reports the lowest share it
+    finds: if the interior is worse than the corners, the check says so.
+    """
+
+    name = "robust_decoupling"
+
+    def __init__(self, percent: float, tolerance: float) -> None:
+        self.percent = _percent(percent, "robust energy share")
+        self.tolerance = stiffness_tolerance(tolerance)
+        self.limit = NLPParameter("robust_share", self.percent / 100.0)
+
+    def to_params(self) -> dict[str, Any]:
+        return {"percent": self.percent, "tolerance": self.tolerance}
+
+    def build(self, ctx: Any) -> Iterable[Row]:
+        import casadi as ca
+
+        from mountopt.criteria.robust import corner_blocks
+
+        self._blocks = [b.name for b in corner_blocks(ctx, self.tolerance, "share")]
+        limit = ctx.parameter(self.limit)
+        for block in ctx.blocks:
+            if block.name not in self._blocks:
+                continue
+            W = assignment_matrix(ctx, block.name)
+            shares = symbolic_shares(ctx, block)
+            for k in range(6):
+                yield ca.dot(W[k, :].T, shares[:, k]) - limit, 0.0, math.inf
+
+    def start_parameters(self, start: Any) -> dict[NLPParameter, Any]:
+        out: dict[NLPParameter, Any] = {}
+        for name in start.blocks:
+            if name.startswith("share_"):
+                out.update(start_assignment(start, name))
+        return out
+
+    def rows(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        import numpy as np
+
+        from mountopt.criteria.robust import corner_systems
+        from mountopt.model.eigen import Modes
+
+        limit = float(values[self.limit])
+        name = f"robust energy share, +-{100 * self.tolerance:g} % stiffness (%)"
+        corners = [
+            Modes.of(s.stiffness_matrix(), s.mass_matrix()).own_shares.min()
+            for s in corner_systems(design.system, self.tolerance)
+        ]
+        worst = int(np.argmin(corners))
+        out = [
+            row(
+                name,
+                f"lowest of {len(corners)} corners (corner {worst + 1})",
+                100 * corners[worst],
+                f">= {100 * limit:g}",
+                corners[worst] >= limit - SHARE_ATOL,
+            )
+        ]
+        sampled = _sampled_min_share(design.system, self.tolerance)
+        out.append(
+            row(
+                name,
+                f"lowest of {BOX_SAMPLES} samples inside the box",
+                100 * sampled,
+                f">= {100 * limit:g}",
+                sampled >= limit - SHARE_ATOL,
+            )
+        )
+        return out
+
+
+def _sampled_min_share(system: Any, tolerance: float) -> float:
+    """The lowest own share over seeded uniform samples of the stiffness box."""
+    import numpy as np
+
+    from mountopt.analysis.batch import modes_batch
+
+    rng = np.random.default_rng(12345)
+    n = len(system.mounts)
+    factors = 1.0 + tolerance * rng.uniform(-1.0, 1.0, size=(BOX_SAMPLES, n, 1))
+    own = modes_batch(system, rates=system.rates[None] * factors)[1]
+    return float(own.min())

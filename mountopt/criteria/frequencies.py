@@ -15,14 +15,21 @@ from mountopt.optimize.check import CheckedDesign
 from mountopt.optimize.criterion import Criterion, Row, row
 from mountopt.optimize.parameters import NLPParameter, ParameterValues
 
-__all__ = ["DOMINANT_SHARE", "FREQ_RTOL", "FrequencyWindows", "MinSeparation"]
+__all__ = [
+    "DOMINANT_SHARE",
+    "FREQ_RTOL",
+    "FrequencyRange",
+    "FrequencyWindows",
+    "MinSeparation",
+    "ModeOrder",
+]
 
 #: Frequency checks on the final design allow this relative slack (10x IPOPT's tolerance).
 FREQ_RTOL = 1e-6
 #: A window's mode keeps more than this share of its energy in the window's DOF, so that it
 #: *is* that DOF's mode (the largest share of the mode), not merely the column that was at
 #: the start.
-DOMINANT_SHARE = 0.5
+DOMINANT_SHARE = 0.51
 SHARE_ATOL = 1e-6
 
 
@@ -157,4 +164,140 @@ class MinSeparation(Criterion):
                 g >= sep * (1 - FREQ_RTOL) - 1e-9,
             )
             for k, g in enumerate(gaps)
+        ]
+
+
+def _pairs(order: Any) -> list[tuple[str, str]]:
+    """``["z<ry", "rx<rz"]`` or pairs ``[("z", "ry")]`` -> pairs (lower, higher)."""
+    out = []
+    for item in order:
+        if isinstance(item, str):
+            lower, sep, higher = item.partition("<")
+            if not sep:
+                raise DesignError(f"mode order: expected DOF<DOF (e.g. z<ry), got {item!r}")
+        else:
+            lower, higher = item
+        lower, higher = str(lower).strip(), str(higher).strip()
+        for dof in (lower, higher):
+            if dof not in DOF_LABELS:
+                raise DesignError(
+                    f"mode order: unknown DOF {dof!r}" + did_you_mean(dof, DOF_LABELS)
+                )
+        if lower == higher:
+            raise DesignError(f"mode order: {lower} < {lower} is never true")
+        out.append((lower, higher))
+    if not out:
+        raise DesignError("mode order: no pairs given")
+    return out
+
+
+class ModeOrder(Criterion):
+    """The mode dominated by one DOF below the mode dominated by another (``z<ry``: bounce
+    below pitch), each pair optionally ``gap_hz`` apart.
+
+    As for windows, both columns keep more than half their energy in their DOF, so the order
+    is between the modes that *are* those DOF; the check finds them on the final design.
+
+    Examples
+    --------
+    >>> ModeOrder(["z<ry"]).pairs
+    [('z', 'ry')]
+    """
+
+    name = "mode_order"
+
+    def __init__(self, pairs: Any, gap_hz: float = 0.0) -> None:
+        self.pairs = _pairs(pairs)
+        if isinstance(gap_hz, bool) or not isinstance(gap_hz, int | float) or gap_hz < 0:
+            raise DesignError(
+                f"mode order: gap must be a non-negative number of Hz, got {gap_hz!r}"
+            )
+        self.gap_hz = float(gap_hz)
+
+    def to_params(self) -> dict[str, Any]:
+        return {"pairs": [list(p) for p in self.pairs], "gap_hz": self.gap_hz}
+
+    def build(self, ctx: Any) -> Iterable[Row]:
+        import casadi as ca
+
+        W = assignment_matrix(ctx)
+        f = ctx.main.frequencies()
+        shares = symbolic_shares(ctx, ctx.main)
+        dofs = sorted({d for p in self.pairs for d in p}, key=DOF_LABELS.index)
+        for dof in dofs:
+            d = DOF_LABELS.index(dof)
+            yield ca.dot(W[:, d], shares[d, :].T), DOMINANT_SHARE, math.inf
+        for lower, higher in self.pairs:
+            f_lo = ca.dot(W[:, DOF_LABELS.index(lower)], f)
+            f_hi = ca.dot(W[:, DOF_LABELS.index(higher)], f)
+            yield f_hi - f_lo, self.gap_hz, math.inf
+
+    def start_parameters(self, start: Any) -> dict[NLPParameter, Any]:
+        return start_assignment(start)
+
+    def rows(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        f = design.frequencies_hz
+        out = []
+        for lower, higher in self.pairs:
+            k_lo = dominated_mode(design, DOF_LABELS.index(lower))
+            k_hi = dominated_mode(design, DOF_LABELS.index(higher))
+            item = f"{DOF_NAMES[lower]} below {DOF_NAMES[higher]}"
+            if k_lo is None or k_hi is None:
+                missing = lower if k_lo is None else higher
+                out.append(
+                    row(
+                        "mode order (Hz)",
+                        f"{item}: no mode dominated by {missing}",
+                        math.nan,
+                        "",
+                        False,
+                    )
+                )
+                continue
+            gap = f[k_hi] - f[k_lo]
+            ok = gap >= self.gap_hz - FREQ_RTOL * f[k_hi]
+            out.append(
+                row(
+                    "mode order (Hz)",
+                    f"{item}: modes {k_lo + 1} < {k_hi + 1}",
+                    gap,
+                    f">= {self.gap_hz:g}",
+                    ok,
+                )
+            )
+        return out
+
+
+class FrequencyRange(Criterion):
+    """Every natural frequency within ``[lo, hi]`` Hz (e.g. all modes below 30 Hz)."""
+
+    name = "frequency_range"
+
+    def __init__(self, lo: float, hi: float) -> None:
+        try:
+            lo, hi = float(lo), float(hi)
+        except (TypeError, ValueError):
+            raise DesignError(
+                f"frequency range: LO and HI must be numbers, got {lo!r} {hi!r}"
+            ) from None
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0 or hi <= lo:
+            raise DesignError(f"frequency range: need 0 <= LO < HI, got {lo:g} {hi:g}")
+        self.lo, self.hi = lo, hi
+
+    def to_params(self) -> dict[str, Any]:
+        return {"lo": self.lo, "hi": self.hi}
+
+    def build(self, ctx: Any) -> Iterable[Row]:
+        mu = ctx.main.mu
+        mu_lo, mu_hi = ctx.mu_of(self.lo), ctx.mu_of(self.hi)
+        for i in range(6):
+            yield mu[i], float(mu_lo), float(mu_hi)
+
+    def rows(self, design: CheckedDesign, values: ParameterValues) -> list[dict[str, Any]]:
+        f = design.frequencies_hz
+        tol = FREQ_RTOL * self.hi
+        limit = f"in {self.lo:g} .. {self.hi:g}"
+        return [
+            row("frequency range (Hz)", "lowest mode", f[0], limit, f[0] >= self.lo - tol),
+            row("frequency range (Hz)", "highest mode", f[-1], limit, f[-1] <= self.hi + tol),
         ]

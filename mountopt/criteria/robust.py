@@ -33,7 +33,14 @@ from mountopt.optimize.check import CheckedDesign
 from mountopt.optimize.criterion import Criterion, Row, clearance_edges, row
 from mountopt.optimize.parameters import F_HI, F_LO, MARGIN, NLPParameter, ParameterValues
 
-__all__ = ["RobustClearance", "corner_frequencies", "interval_clear"]
+__all__ = [
+    "RobustClearance",
+    "corner_blocks",
+    "corner_frequencies",
+    "corner_signs",
+    "corner_systems",
+    "interval_clear",
+]
 
 METHODS = ("interval", "corners")
 
@@ -42,16 +49,56 @@ def corner_frequencies(system: MountSystem, tolerance: float) -> np.ndarray:
     """Frequencies (Hz) at every corner of the per-mount stiffness box, ``(2^n, 6)``."""
     from mountopt.analysis.batch import frequencies_batch
 
-    n = len(system.mounts)
-    signs = np.array(list(itertools.product([-1.0, 1.0], repeat=n)))
+    signs = np.array(corner_signs(len(system.mounts)))
     rates = system.rates[None] * (1.0 + tolerance * signs)[:, :, None]
     return frequencies_batch(system, rates=rates)
+
+
+def corner_signs(n: int) -> list[tuple[float, ...]]:
+    """The ``2^n`` corners of the per-mount stiffness box, as +-1 per mount."""
+    return list(itertools.product([-1.0, 1.0], repeat=n))
+
+
+def corner_blocks(ctx: Any, x: Any, prefix: str) -> list[Any]:
+    """One lifted eigen block per corner of the +-x box on every mount's stiffness factor."""
+    import casadi as ca
+
+    space = ctx.space
+    positions, rates, angles = space.design_arrays(ctx.E)
+    parts = mount_stiffness_matrices(positions, rates, angles, space.system.body.cg, CasadiOps())
+    blocks = []
+    for signs in corner_signs(len(parts)):
+        K = sum(((1 + s * x) * Ki for s, Ki in zip(signs, parts, strict=True)), ca.SX.zeros(6, 6))
+        name = f"{prefix}_" + "".join("p" if s > 0 else "m" for s in signs)
+        blocks.append(ctx.add_eigen_block(K, name))
+    return blocks
+
+
+def corner_systems(system: MountSystem, tolerance: float) -> list[MountSystem]:
+    """The design at every corner of the +-tolerance box (numpy, for the checks)."""
+    return [
+        system.with_design(rates=system.rates * (1.0 + tolerance * np.array(s))[:, None])
+        for s in corner_signs(len(system.mounts))
+    ]
 
 
 def interval_clear(f: np.ndarray, tolerance: float, lo: float, hi: float) -> np.ndarray:
     """Per mode: is ``[sqrt(1 - x) f, sqrt(1 + x) f]`` outside ``(lo, hi)``?"""
     low, high = f * math.sqrt(1.0 - tolerance), f * math.sqrt(1.0 + tolerance)
     return (high <= lo) | (low >= hi)
+
+
+def stiffness_tolerance(value: Any) -> float:
+    """A stiffness tolerance as a fraction in (0, 1), or a one-line error.
+
+    Examples
+    --------
+    >>> stiffness_tolerance(0.1)
+    0.1
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < 1:
+        raise DesignError(f"stiffness tolerance must be a fraction between 0 and 1, got {value!r}")
+    return float(value)
 
 
 class RobustClearance(Criterion):
@@ -69,14 +116,7 @@ class RobustClearance(Criterion):
     requires_band = True
 
     def __init__(self, tolerance: float, method: str = "interval") -> None:
-        if (
-            isinstance(tolerance, bool)
-            or not isinstance(tolerance, int | float)
-            or not 0 < tolerance < 1
-        ):
-            raise DesignError(
-                f"stiffness tolerance must be a fraction between 0 and 1, got {tolerance!r}"
-            )
+        tolerance = stiffness_tolerance(tolerance)
         if method not in METHODS:
             raise DesignError(f"unknown robust method {method!r}" + did_you_mean(method, METHODS))
         self.tolerance = float(tolerance)
@@ -87,7 +127,6 @@ class RobustClearance(Criterion):
         return {"tolerance": self.tolerance, "method": self.method}
 
     def build(self, ctx: Any) -> Iterable[Row]:
-        import casadi as ca
 
         x = ctx.parameter(self.limit)
         mu_lo, mu_hi = clearance_edges(ctx)
@@ -96,18 +135,7 @@ class RobustClearance(Criterion):
             for i in range(6):
                 yield ((1 + x) * mu[i] - mu_lo) * ((1 - x) * mu[i] - mu_hi), 0.0, math.inf
             return
-        space = ctx.space
-        positions, rates, angles = space.design_arrays(ctx.E)
-        parts = mount_stiffness_matrices(
-            positions, rates, angles, space.system.body.cg, CasadiOps()
-        )
-        for signs in itertools.product([-1.0, 1.0], repeat=len(parts)):
-            K = sum(
-                ((1 + s * x) * Ki for s, Ki in zip(signs, parts, strict=True)), ca.SX.zeros(6, 6)
-            )
-            block = ctx.add_eigen_block(
-                K, "corner_" + "".join("p" if s > 0 else "m" for s in signs)
-            )
+        for block in corner_blocks(ctx, x, "corner"):
             for i in range(6):
                 yield (block.mu[i] - mu_lo) * (block.mu[i] - mu_hi), 0.0, math.inf
 

@@ -337,6 +337,8 @@ class MountSystem:
     def __post_init__(self) -> None:
         if not isinstance(self.body, Body):
             raise InvalidSystemError("body", f"expected a Body, got {type(self.body).__name__}")
+        if isinstance(self.mounts, str | bytes | Mount) or not isinstance(self.mounts, Iterable):
+            raise InvalidSystemError("mounts", f"expected a list of Mount, got {self.mounts!r}")
         mounts = tuple(self.mounts)
         if not mounts:
             raise InvalidSystemError("mounts", "no mounts: at least one [[mounts]] is needed")
@@ -351,6 +353,10 @@ class MountSystem:
                 )
             seen[m.name] = i
         object.__setattr__(self, "mounts", mounts)
+        for name in ("load_cases", "excitations"):
+            value = getattr(self, name)
+            if isinstance(value, str | bytes) or not isinstance(value, Iterable):
+                raise InvalidSystemError(name, f"expected a list, got {value!r}")
         cases = tuple(self.load_cases)
         names = [c.name for c in cases]
         for i, c in enumerate(cases):

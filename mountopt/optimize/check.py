@@ -58,7 +58,7 @@ class CheckedDesign:
             settings.range,
             settings.excitation,
             values.size,
-            settings.extra,
+            tuple(np.round(values, 12)),
         )
         if key not in self._responses:
             self._responses[key] = frequency_response(

@@ -113,6 +113,9 @@ class RedesignProblem:
         ``mount:NAME`` (one mount's force).
     statistic : {"peak", "mean_square"}
         Minimise the peak over the range (an epigraph over the grid) or the mean square.
+    nlp_grid : sequence, optional
+        The NLP's own operating points (``grid_points`` of them), set by the grid refinement;
+        default a linear grid over the range.
 
     Examples
     --------
@@ -146,7 +149,7 @@ class RedesignProblem:
     measure: str = "rss"
     measure_point: tuple[float, float, float] | None = None
     statistic: str = "peak"
-    refine_points: tuple[float, ...] = ()
+    nlp_grid: tuple[float, ...] | None = None
     space: DesignSpace = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -180,7 +183,8 @@ class RedesignProblem:
             raise DesignError("give an rpm range or a frequency range, not both")
         if self.measure_point is not None:
             set_(self, "measure_point", tuple(float(v) for v in self.measure_point))
-        set_(self, "refine_points", tuple(float(v) for v in self.refine_points))
+        if self.nlp_grid is not None:
+            set_(self, "nlp_grid", tuple(float(v) for v in self.nlp_grid))
         if self.uses_response:
             self.response_settings()  # validates measure, statistic, grid and excitations
         set_(self, "vary", _tuple_of_names(self.vary) or ())
@@ -246,7 +250,7 @@ class RedesignProblem:
             mount=mount or None,
             point=self.measure_point,
             statistic=self.statistic,
-            extra=self.refine_points,
+            grid=self.nlp_grid,
         )
 
     def require_band(self) -> tuple[float, float]:
@@ -315,7 +319,7 @@ class RedesignProblem:
                 raise DesignError("redesign problem data without its system")
             system = loads_problem(data["system"], f"<problem {data.get('system_name', '?')}>")
         kwargs = {k: data[k] for k in cls.option_names() if k in data}
-        for k in ("band", "rpm", "frequency_hz", "measure_point", "refine_points"):
+        for k in ("band", "rpm", "frequency_hz", "measure_point", "nlp_grid"):
             if kwargs.get(k) is not None:
                 kwargs[k] = tuple(kwargs[k])
         kwargs["constraints"] = tuple(criterion_from_spec(c) for c in kwargs.get("constraints", ()))
@@ -343,6 +347,7 @@ class RedesignProblem:
             "max_size",
             "rpm",
             "frequency_hz",
+            "nlp_grid",
         ):
             d.pop(k)
         d.pop("system_name")
@@ -360,7 +365,15 @@ class RedesignProblem:
     def describe(self) -> str:
         """One line: variant, band, groups, mounts and parameter count."""
         band = "" if self.band is None else f", band {self.band[0]:g}-{self.band[1]:g} Hz"
+        names = list(self.space.mounts)
+        if len(names) > 12:  # a long list says nothing a count does not
+            count = (
+                f"all {len(names)}" if len(names) == len(self.space.system.mounts) else len(names)
+            )
+            shown = f"{', '.join(names[:3])}, ..., {names[-1]} ({count})"
+        else:
+            shown = ", ".join(names)
         return (
             f"{self.variant}{band}; vary {', '.join(self.space.vary)}; "
-            f"mounts {', '.join(self.space.mounts)}; {self.space.size} parameters"
+            f"mounts {shown}; {self.space.size} parameters"
         )

@@ -65,7 +65,7 @@ class ResponseSettings:
     mount: str | None = None  # measure "mount"
     point: tuple[float, float, float] | None = None  # measure "acceleration" (default C.G.)
     statistic: str = "peak"
-    extra: tuple[float, ...] = ()  # operating points added by grid refinement
+    grid: tuple[float, ...] | None = None  # the NLP's points, when refined (else linspace)
 
     def __post_init__(self) -> None:
         if self.measure not in MEASURES:
@@ -80,16 +80,20 @@ class ResponseSettings:
             raise DesignError("the measure 'mount' needs the mount's name (e.g. mount:3)")
         if isinstance(self.points, bool) or not isinstance(self.points, int) or self.points < 2:
             raise DesignError(f"NLP grid points must be an integer >= 2, got {self.points!r}")
+        if self.grid is not None and len(self.grid) != self.points:
+            raise DesignError(f"an NLP grid of {self.points} points, got {len(self.grid)}")
 
     @property
     def values(self) -> np.ndarray:
-        grid = np.linspace(self.range[0], self.range[1], self.points)
-        return np.unique(np.concatenate([grid, np.asarray(self.extra, dtype=float)]))
+        """The NLP's operating points: the refined grid, else a linear one over the range."""
+        if self.grid is not None:
+            return np.asarray(self.grid, dtype=float)
+        return np.linspace(self.range[0], self.range[1], self.points)
 
     @property
     def fine_values(self) -> np.ndarray:
         """The check's grid: :data:`FINE_FACTOR` times finer than the NLP's (at least
-        :data:`FINE_MIN_POINTS`), and the NLP's own points."""
+        :data:`FINE_MIN_POINTS`), with the NLP's own points added."""
         n = max(FINE_FACTOR * (self.points - 1) + 1, FINE_MIN_POINTS)
         fine = np.linspace(self.range[0], self.range[1], n)
         return np.unique(np.concatenate([fine, self.values]))

@@ -223,20 +223,17 @@ def animate_mode(
 
 def save_animation(anim: Any, path: str | Path, *, overwrite: bool = False, fps: int = 15) -> Path:
     """Write an animation as ``.gif`` (Pillow) or ``.html`` (self-contained JavaScript)."""
-    from mountopt.io.atomic import write_text_atomic
+    from mountopt.io.atomic import atomic_path, write_text_atomic
 
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise FileExistsError(f"{path}: exists; pass overwrite=True to replace it")
     suffix = path.suffix.lower()
     if suffix == ".html":
-        write_text_atomic(path, anim.to_jshtml(fps=fps), overwrite=True)
+        write_text_atomic(path, anim.to_jshtml(fps=fps), overwrite=overwrite)
     elif suffix == ".gif":
         from matplotlib.animation import PillowWriter
 
-        tmp = path.with_name(f".{path.name}.tmp.gif")
-        anim.save(tmp, writer=PillowWriter(fps=fps))
-        tmp.replace(path)
+        with atomic_path(path, overwrite=overwrite) as tmp:  # unpredictable name, then rename
+            anim.save(tmp, writer=PillowWriter(fps=fps))
     else:
         from mountopt.errors import DesignError
 

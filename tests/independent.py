@@ -1,0 +1,49 @@
+"""An independent assembly for the tests: M and K written out by hand with numpy.
+
+From the paper's conventions (``../shared/reference/engsim-1985.md``): mount axes start along
+body X, Y, Z (compression, lateral, fore/aft) and turn by R = Rz(theta_z) Ry(theta_y)
+Rx(theta_x); a mount at r (from the C.G.) deflects by ``[I3, -skew(r)] x``;
+``K = sum T^T R diag(k) R^T T``. Reads a problem file's TOML table as parsed by ``tomllib``
+(SI units, no ``[units]`` table), so no mountopt code is involved.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+
+def rotation(axis: int, deg: float) -> np.ndarray:
+    """The right-handed rotation by ``deg`` about body axis 0, 1 or 2 (x, y, z)."""
+    c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+    return [
+        np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]),
+        np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]),
+        np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
+    ][axis]
+
+
+def hand_matrices(data: dict) -> tuple[np.ndarray, np.ndarray]:
+    """``(K, M)`` of a parsed problem file (SI), assembled mount by mount."""
+    body = data["body"]
+    cg = np.asarray(body.get("cg", [0.0, 0.0, 0.0]), float)
+    M = np.zeros((6, 6))
+    M[:3, :3] = body["mass"] * np.eye(3)
+    J = np.asarray(body["inertia"], float)
+    M[3:, 3:] = np.diag(J) if J.ndim == 1 else J
+    K = np.zeros((6, 6))
+    for mount in data["mounts"]:
+        ax, ay, az = mount.get("orientation", [0.0, 0.0, 0.0])
+        R = rotation(2, az) @ rotation(1, ay) @ rotation(0, ax)
+        rx, ry, rz = np.asarray(mount["position"], float) - cg
+        skew = np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]])
+        T = np.hstack([np.eye(3), -skew])
+        local = R @ np.diag(mount["stiffness"]) @ R.T
+        K += T.T @ local @ T
+    return K, M
+
+
+def hand_frequencies(data: dict) -> np.ndarray:
+    """Natural frequencies (Hz) of a parsed problem file, by scipy's ``eigh``."""
+    K, M = hand_matrices(data)
+    return np.sqrt(np.clip(scipy.linalg.eigh(K, M, eigvals_only=True), 0.0, None)) / (2 * np.pi)
