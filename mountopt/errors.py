@@ -112,3 +112,39 @@ def did_you_mean(word: str, choices: Iterable[str]) -> str:
     if close:
         return f"; did you mean {close[0]!r}?"
     return "; valid choices: " + ", ".join(repr(c) for c in choices)
+
+
+def check_seed(seed: object) -> None:
+    """Refuse a seed numpy's generators cannot take (``None`` draws fresh entropy).
+
+    Examples
+    --------
+    >>> check_seed(-1)
+    Traceback (most recent call last):
+    ...
+    mountopt.errors.DesignError: seed must be a non-negative integer, got -1
+    """
+    import numbers
+
+    if seed is not None and (
+        isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or int(seed) < 0
+    ):
+        raise DesignError(f"seed must be a non-negative integer, got {seed!r}")
+
+
+def check_count(name: str, value: object, limit: int, why: str, minimum: int = 1) -> int:
+    """A count between ``minimum`` and ``limit``; the error says why the limit is there.
+
+    Examples
+    --------
+    >>> check_count("starts", 10, 100_000, "memory")
+    10
+    """
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or int(value) < minimum:
+        kind = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise DesignError(f"{name} must be {kind}, got {value!r}")
+    if int(value) > limit:
+        raise DesignError(f"{name} = {value} is above the limit of {limit:,} ({why})")
+    return int(value)

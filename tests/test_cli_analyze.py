@@ -77,9 +77,15 @@ def test_problems_list(cli):
     assert "symmetric_table" in r.out
 
 
-@pytest.mark.parametrize("argv", [[], ["frobnicate"], ["analyze"]])
+@pytest.mark.parametrize("argv", [["frobnicate"], ["analyze"]])
 def test_usage_errors_exit_2(cli, argv):
     assert cli(*argv).code == 2
+
+
+def test_no_arguments_prints_help(cli):
+    r = cli()
+    assert r.code == 0
+    assert "usage: mountopt" in r.out and "optimize" in r.out
 
 
 def test_help_exit_0(cli):

@@ -8,9 +8,15 @@ stderr and give exit status 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
+from mountopt.cli.errors import one_line as _one_line
+from mountopt.cli.errors import os_error_line as _os_error
 from mountopt.errors import MountoptError
 
 __all__ = ["build_parser", "main"]
@@ -18,6 +24,7 @@ __all__ = ["build_parser", "main"]
 EXIT_OK = 0
 EXIT_FAILED = 1  # the command ran but its result is not a success (e.g. a failed solve)
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -35,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="mountopt",
         description="Design of vibration isolation systems: a rigid body on compliant mounts.",
     )
-    parser.add_argument("--version", action="version", version=f"mountopt {__version__}")
+    parser.add_argument("-V", "--version", action="version", version=f"mountopt {__version__}")
     sub = parser.add_subparsers(
         dest="command", metavar="COMMAND", required=True, parser_class=_Parser
     )
@@ -44,22 +51,76 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _StderrHandler(logging.Handler):
+    """mountopt's INFO messages (e.g. a long NLP build) on whatever stderr is now."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        print(f"mountopt: {record.getMessage()}", file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _progress_on_stderr():
+    logger = logging.getLogger("mountopt")
+    handler = _StderrHandler(logging.INFO)
+    previous = logger.level
+    logger.addHandler(handler)
+    if logger.getEffectiveLevel() > logging.INFO:
+        logger.setLevel(logging.INFO)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(previous)
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM stops a run as Ctrl-C does: completed work is kept, workers are stopped."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    # the handler Python gives SIGINT: raises KeyboardInterrupt (the NLP defers it while
+    # IPOPT runs, so the solve ends first and the interruption is not swallowed)
+    previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit status (0 ok, 1 result not a success, 2 bad input)."""
+    """Run the CLI; returns the exit status (0 ok, 1 result not a success, 2 bad input).
+
+    Every error that is the user's (a bad file or option, a file that cannot be read or
+    written) is one line on stderr and status 2; an interruption (Ctrl-C, SIGTERM) is 130.
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["bench"]:  # the benchmark has its own parser (python -m mountopt.bench)
         from mountopt.bench.runner import main as bench_main
 
         return bench_main(argv[1:])
     parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-        return int(args.run(args))
-    except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
-        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
-    except (MountoptError, FileExistsError) as exc:
-        print(f"mountopt: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except BrokenPipeError:  # e.g. `mountopt analyze v6_diesel | head`
-        sys.stderr.close()
+    if not argv:
+        parser.print_help()
         return EXIT_OK
+    with _terminate_as_interrupt(), _progress_on_stderr():
+        try:
+            args = parser.parse_args(argv)
+            return int(args.run(args))
+        except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
+            return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+        except KeyboardInterrupt:
+            print("mountopt: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except (MountoptError, FileExistsError) as exc:
+            print(f"mountopt: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_USAGE
+        except BrokenPipeError:  # e.g. `mountopt analyze v6_diesel | head`
+            sys.stderr.close()
+            return EXIT_OK
+        except OSError as exc:
+            print(f"mountopt: error: {_os_error(exc)}", file=sys.stderr)
+            return EXIT_USAGE
+        except RecursionError:
+            print("mountopt: error: the input is nested too deeply", file=sys.stderr)
+            return EXIT_USAGE

@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
+from collections.abc import Callable
 
 from mountopt.cli.options import add_problem_arguments, problem_options
 from mountopt.cli.tables import heading, table
 
-__all__ = ["add_parser", "format_result", "run"]
+__all__ = ["add_parser", "format_result", "run", "write_outputs"]
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -150,12 +152,11 @@ def run(args: argparse.Namespace) -> int:
 
     options = problem_options(args)
     system = load_problem(args.problem)
-    for path in (args.out, args.changes_csv):
-        if path and not args.force:
-            from pathlib import Path
+    from mountopt.io.atomic import check_writable
 
-            if Path(path).exists():
-                raise FileExistsError(f"{path}: exists; pass --force to overwrite it")
+    for path in (args.out, args.changes_csv):
+        if path:
+            check_writable(path, overwrite=args.force)  # before the solve, not after it
     from mountopt.optimize.parallel import cores
 
     solver = {"max_iter": args.max_iter} if args.max_iter is not None else {}
@@ -170,22 +171,42 @@ def run(args: argparse.Namespace) -> int:
         **solver,
         **options,
     )
-    notes = []
-    if args.out:
-        if result.success:
-            result.save(args.out, overwrite=args.force)
-            notes.append(f"wrote {args.out}")
-        else:
-            notes.append(
-                f"did not write {args.out}: the redesign is not a success ({result.status})"
-            )
-    if args.changes_csv:
-        result.to_csv(args.changes_csv, overwrite=args.force)
-        notes.append(f"wrote {args.changes_csv}")
+    # the result reaches the user first: a write that fails afterwards loses nothing
     if args.json:
         print(json.dumps(result.to_dict(), allow_nan=False))
     else:
         print(format_result(result))
-    for n in notes:
-        print(n, file=__import__("sys").stderr)
+    sys.stdout.flush()
+    writes = []
+    if args.out:
+        if result.success:
+            writes.append((args.out, lambda: result.save(args.out, overwrite=args.force)))
+        else:
+            print(
+                f"did not write {args.out}: the redesign is not a success ({result.status})",
+                file=sys.stderr,
+            )
+    if args.changes_csv:
+        writes.append(
+            (args.changes_csv, lambda: result.to_csv(args.changes_csv, overwrite=args.force))
+        )
+    failed = write_outputs(writes)
+    if failed:
+        return 2
     return 0 if result.success else 1
+
+
+def write_outputs(writes: list[tuple[str, Callable[[], object]]]) -> bool:
+    """Run each write; an OS error is one line naming the file, the others still run."""
+    from mountopt.cli.errors import os_error_line
+
+    failed = False
+    for path, write in writes:
+        try:
+            write()
+        except OSError as exc:
+            failed = True
+            print(f"mountopt: error: could not write {os_error_line(exc, path)}", file=sys.stderr)
+        else:
+            print(f"wrote {path}", file=sys.stderr)
+    return failed

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from mountopt.errors import DesignError, did_you_mean
@@ -20,7 +21,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--what pareto).",
     )
     p.add_argument("problem", help="problem file or shipped name; a sweep CSV for --what pareto")
-    p.add_argument("--what", default="spectrum", help="spectrum (default), mode, energy or pareto")
+    p.add_argument(
+        "--what",
+        default=None,
+        help="spectrum (the default for a problem), mode, energy, pareto (the default for a "
+        "sweep CSV), response or run-up",
+    )
     p.add_argument(
         "--mode", type=int, default=1, help="mode number 1-6 for --what mode (default 1)"
     )
@@ -63,14 +69,26 @@ def run(args: argparse.Namespace) -> int:
     )
     from mountopt.plotting.style import pyplot
 
+    if args.what is None:
+        args.what = "pareto" if str(args.problem).lower().endswith(".csv") else "spectrum"
     if args.what not in WHATS:
         raise DesignError(f"unknown plot {args.what!r}" + did_you_mean(args.what, WHATS))
     out = Path(args.out)
-    if out.exists() and not args.force:
+    if os.path.lexists(out) and not args.force:
         raise FileExistsError(f"{out}: exists; pass --force to overwrite it")
-    animated = out.suffix.lower() in (".gif", ".html")
+    suffix = out.suffix.lower().lstrip(".")
+    animated = suffix in ("gif", "html")
+    formats = sorted(pyplot().figure().canvas.get_supported_filetypes())
+    pyplot().close("all")
+    if not animated and suffix not in formats:
+        raise DesignError(
+            f"{out}: cannot write a plot as {'.' + suffix if suffix else 'a file without a suffix'}"
+            + did_you_mean(suffix, formats).replace("valid choices", "formats")
+        )
     if animated and args.what != "mode":
         raise DesignError(f"{out}: only --what mode can be animated (.gif/.html); use .png")
+    if args.what in ("energy", "pareto") and (args.band is not None or args.compare):
+        raise DesignError(f"--what {args.what} takes neither --band nor --compare")
     if args.what == "pareto":
         from mountopt.studies.sweep import load_sweep
 
@@ -108,12 +126,15 @@ def run(args: argparse.Namespace) -> int:
                 raise DesignError("--what run-up needs --rpm START END")
             fig = plot_time_history(run_up(system, args.rpm, duration_s=args.duration)).figure
         elif animated:
-            save_animation(animate_mode(system, args.mode), out, overwrite=True)
+            save_animation(animate_mode(system, args.mode), out, overwrite=args.force)
             print(f"wrote {out}")
             return 0
         else:
             fig = plot_mode(system, args.mode).figure
-    fig.savefig(out, dpi=120)
+    from mountopt.io.atomic import atomic_path
+
+    with atomic_path(out, overwrite=args.force) as tmp:
+        fig.savefig(tmp, dpi=120, format=suffix)
     pyplot().close(fig)
     print(f"wrote {out}")
     return 0

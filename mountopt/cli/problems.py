@@ -14,12 +14,24 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """List every problem that loads; name each one that does not (exit 2 if any)."""
+    import sys
+
+    from mountopt.cli.errors import one_line
+    from mountopt.errors import MountoptError
     from mountopt.io.problem_file import load_problem
     from mountopt.io.registry import shipped_problems
 
     problems = shipped_problems()
     width = max((len(n) for n in problems), default=0) + 2
+    bad = 0
     for name, path in problems.items():
-        title = load_problem(path).title
+        try:
+            title = load_problem(path).title
+        except (MountoptError, OSError) as exc:
+            # one bad file in a user's folder must not hide the others
+            bad += 1
+            print(f"mountopt: error: {one_line(exc)}", file=sys.stderr)
+            continue
         print(f"{name:{width}s}{title}" + (f"\n{'':{width}s}{path}" if args.paths else ""))
-    return 0
+    return 2 if bad else 0

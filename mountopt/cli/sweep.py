@@ -117,14 +117,19 @@ def run(args: argparse.Namespace) -> int:
         note = "" if len(shown) == len(front) else f" ({len(shown)} of {len(front)} rows shown)"
         print(f"Pareto front, by increasing size of change{note}:")
         print(shown[["point", *cols]].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    return 0
+    for note in result.notes:
+        print(f"mountopt: note: {note}", file=sys.stderr)
+    return 2 if result.write_failed else 0
 
 
 def run_pick(args: argparse.Namespace) -> int:
     from mountopt.io.problem_file import save_problem
     from mountopt.studies.sweep import load_sweep
 
-    system = load_sweep(args.table).system(args.point)
+    loaded = load_sweep(args.table)
+    for note in loaded.notes:
+        print(f"mountopt: note: {note}", file=sys.stderr)
+    system = loaded.system(args.point)
     save_problem(
         system,
         args.out,

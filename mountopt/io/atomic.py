@@ -1,12 +1,32 @@
-"""Writing user files safely: whole or not at all, and never over a file unasked."""
+"""Writing user files safely: whole or not at all, never over a file unasked, never through a
+link, one writer at a time.
+
+* Every output is written to an unpredictable temporary file in the same folder and renamed
+  into place (:func:`write_text_atomic`, :func:`atomic_path`): a reader never sees half a
+  file, and a link at the output path is *replaced*, its target left alone.
+* An existing file (or link, dangling or not) is replaced only when asked (``overwrite``),
+  and keeps its permission bits.
+* :func:`exclusive_lock` lets one process at a time write an output (a sweep's table): a
+  second writer is refused at once; the lock is the kernel's (``flock``), so a killed run
+  leaves no stale lock behind.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import os
+import stat
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
-__all__ = ["write_text_atomic"]
+__all__ = ["OutputLockedError", "atomic_path", "exclusive_lock", "open_append", "write_text_atomic"]
+
+
+class OutputLockedError(FileExistsError):
+    """Another process is writing this output."""
 
 
 def _umask() -> int:
@@ -15,19 +35,118 @@ def _umask() -> int:
     return mask
 
 
-def write_text_atomic(path: Path, text: str, *, overwrite: bool = False) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename (never half a file)."""
-    if path.exists() and not overwrite:
-        raise FileExistsError(f"{path}: exists; pass overwrite=True (CLI: --force) to replace it")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+def _check_target(path: Path, overwrite: bool) -> int:
+    """Refuse what may not be replaced; the permission bits the new file gets."""
+    if os.path.lexists(path):
+        st = os.lstat(path)
+        if stat.S_ISDIR(st.st_mode):  # never replaced, --force or not
+            raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(path))
+        if not overwrite:
+            kind = "is a link" if stat.S_ISLNK(st.st_mode) else "exists"
+            raise FileExistsError(
+                f"{path}: {kind}; pass overwrite=True (CLI: --force) to replace it"
+            )
+        if stat.S_ISREG(st.st_mode):
+            return stat.S_IMODE(st.st_mode)  # keep the mode of the file we replace
+    return 0o666 & ~_umask()  # a new user file follows the umask (mkstemp makes 0600)
+
+
+def check_writable(path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    """Fail now, before a long run, if ``path`` could not be written at its end.
+
+    Refuses an existing file (unless ``overwrite``) or a folder, and tries a temporary file
+    in the folder (or its nearest existing parent), so permissions, read-only file systems
+    and over-long names are found at once. OS errors name ``path``, not the probe.
+    """
+    path = Path(path)
     try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a user file follows the umask
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        _check_target(path, overwrite)
+        folder = path.parent
+        while not folder.exists() and folder != folder.parent:
+            folder = folder.parent
+        if not folder.is_dir():
+            raise NotADirectoryError(errno.ENOTDIR, "a parent is not a folder", str(folder))
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=folder)
+        os.close(fd)
+        os.unlink(tmp)
+    except FileExistsError:
+        raise
+    except OSError as exc:
+        raise _named(exc, path) from None
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str], *, overwrite: bool = False) -> Iterator[Path]:
+    """A temporary path (same folder, same suffix) to write; renamed to ``path`` on success.
+
+    For writers that want a file name (matplotlib's ``savefig``, animation writers).
+    """
+    path = Path(path)
+    mode = _check_target(path, overwrite)
+    folder = path.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=folder
+        )
+    except OSError as exc:
+        raise _named(exc, path) from None
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)  # rename replaces a link itself, never its target
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        if exc.filename in (tmp, str(tmp)):  # the user knows the output, not our temp name
+            raise _named(exc, path) from None
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _named(exc: OSError, path: Path) -> OSError:
+    """The same OS error, naming ``path`` (the output) instead of a temporary file."""
+    return type(exc)(exc.errno, exc.strerror, str(path))
+
+
+def write_text_atomic(path: Path | str, text: str, *, overwrite: bool = False) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename (never half a file)."""
+    with (
+        atomic_path(path, overwrite=overwrite) as tmp,
+        open(tmp, "w", encoding="utf-8", newline="\n") as fh,
+    ):
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def open_append(path: Path | str) -> Any:
+    """Open an existing regular file for appending, refusing to follow a link."""
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0))
+    return os.fdopen(fd, "a", encoding="utf-8", newline="")
+
+
+@contextlib.contextmanager
+def exclusive_lock(path: Path | str) -> Iterator[None]:
+    """Hold ``PATH.lock`` while writing ``path``; refuse at once if another process holds it."""
+    import fcntl
+
+    lock = Path(f"{path}.lock")
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o666 & ~_umask())
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
+            raise OutputLockedError(
+                f"{path}: another mountopt process (pid {holder}) is writing it; wait for it "
+                "to finish, or choose another --out"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield
+    finally:
+        os.close(fd)  # closing releases the lock; a killed process releases it too

@@ -48,7 +48,7 @@ from mountopt.io import toml_writer
 from mountopt.io.atomic import write_text_atomic
 from mountopt.io.registry import find_problem, shipped_problems
 from mountopt.model.forcing import DynamicRates, Excitation, OperatingRange
-from mountopt.model.restraint import check_conditioning, check_restrained
+from mountopt.model.restraint import check_conditioning, check_finite, check_restrained
 from mountopt.model.system import Body, LoadCase, Mount, MountSystem
 from mountopt.model.validate import number, vector
 
@@ -295,11 +295,31 @@ def system_from_dict(
     # A system the mounts do not hold, or whose modes cannot be computed accurately, is
     # bad input: say which motion is free, or how ill-conditioned it is.
     try:
+        check_finite(system)
         check_restrained(system)
         check_conditioning(system)
+        check_finite_statics(system)
     except InvalidSystemError as exc:
         raise ctx.error(exc.key, exc.message) from None
     return system
+
+
+def check_finite_statics(system: MountSystem) -> None:
+    """Every static load gives finite deflections and forces (else: the input's magnitude)."""
+    import numpy as np
+
+    k = system.stiffness_matrix()
+    loads = system.static_loads()
+    names = ["gravity", *[c.name for c in system.load_cases]]
+    keys = ["body.gravity", *[f"load_cases[{i}]" for i in range(len(system.load_cases))]]
+    with np.errstate(all="ignore"):
+        for name, key in zip(names, keys, strict=True):
+            x = np.linalg.solve(k, loads[name])
+            forces = k @ x
+            if not (np.all(np.isfinite(x)) and np.all(np.isfinite(forces))):
+                raise InvalidSystemError(
+                    key, f"the static deflection under {name!r} overflows: check its magnitude"
+                )
 
 
 def _reference(ctx: _Context, value: Any) -> Reference:
@@ -332,11 +352,34 @@ def _reference(ctx: _Context, value: Any) -> Reference:
 
 def _read(source: str | os.PathLike[str]) -> tuple[Path, str]:
     """Resolve a path or a shipped problem's name and read its text."""
+    if not isinstance(source, str | os.PathLike) or isinstance(source, bytes):
+        from mountopt.errors import ArgumentTypeError
+
+        raise ArgumentTypeError(
+            f"load_problem: expected a path or a problem's name (str), got {type(source).__name__}"
+        )
     path = Path(source)
-    if not path.exists():
-        text_source = str(source)
-        looks_like_name = path.suffix == "" and os.sep not in text_source and "/" not in text_source
+    text_source = str(source)
+    if not text_source.strip():
+        raise ProblemFileError(source, "", "empty name: give a problem file or a shipped name")
+    looks_like_name = path.suffix == "" and os.sep not in text_source and "/" not in text_source
+    try:
+        is_file = path.is_file()
+        exists = os.path.lexists(path)
+    except OSError as exc:  # a name too long, a folder we may not search
+        raise ProblemFileError(path, "", exc.strerror or str(exc)) from None
+    if exists and not is_file and path.is_symlink() and not path.exists():
+        try:
+            path.resolve(strict=True)
+        except RuntimeError:
+            raise ProblemFileError(path, "", "a symbolic link loop") from None
+        except OSError:
+            raise ProblemFileError(path, "", "a dangling symbolic link") from None
+    if not is_file:
+        # a folder (or nothing) of that name here: a named problem, if there is one
         named = find_problem(text_source) if looks_like_name else None
+        if named is None and path.is_dir():
+            raise ProblemFileError(path, "", "is a folder, not a problem file")
         if named is None:
             shipped = list(shipped_problems())
             hint = did_you_mean(path.stem, shipped) if shipped else ""
@@ -347,19 +390,29 @@ def _read(source: str | os.PathLike[str]) -> tuple[Path, str]:
                 + hint.replace("valid choices", "shipped problems"),
             )
         path = named
-    if path.is_dir():
-        raise ProblemFileError(path, "", "is a folder, not a problem file")
     try:
-        return path, path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ProblemFileError(path, "", f"not a text file ({exc.reason})") from None
+        data = path.read_bytes()
     except OSError as exc:
         raise ProblemFileError(path, "", exc.strerror or str(exc)) from None
+    if data.startswith(b"\xef\xbb\xbf"):
+        raise ProblemFileError(
+            path, "", "starts with a byte-order mark (UTF-8 BOM): save it as UTF-8 without one"
+        )
+    try:
+        return path, data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProblemFileError(path, "", f"not a text file ({exc.reason})") from None
 
 
 def _parse(text: str, path: object) -> dict[str, Any]:
+    if not isinstance(text, str):
+        from mountopt.errors import ArgumentTypeError
+
+        raise ArgumentTypeError(f"expected problem-file text (str), got {type(text).__name__}")
     try:
         return tomllib.loads(text)
+    except RecursionError:
+        raise ProblemFileError(path, "", "not valid TOML: nested too deeply") from None
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         m = re.search(r"\s*\(at line (\d+), column (\d+)\)\s*$", msg)

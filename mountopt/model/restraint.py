@@ -16,8 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from mountopt.errors import IllConditionedSystemError, UnrestrainedSystemError
-from mountopt.model.assembly import mount_deflections
+from mountopt.errors import (
+    IllConditionedSystemError,
+    InvalidSystemError,
+    UnrestrainedSystemError,
+)
+from mountopt.model.assembly import mount_deflections, mount_stiffness_matrices
 from mountopt.model.eigen import whiten, whitening
 from mountopt.model.system import DOF_LABELS, MountSystem
 
@@ -25,6 +29,7 @@ __all__ = [
     "FREE_RTOL",
     "MAX_EIGENVALUE_RATIO",
     "check_conditioning",
+    "check_finite",
     "check_restrained",
     "describe_motion",
     "free_motions",
@@ -63,6 +68,31 @@ def describe_motion(u: np.ndarray, mass_matrix: np.ndarray) -> str:
 def _length_scale(system: MountSystem) -> float:
     arms = system.positions - np.asarray(system.body.cg)
     return max(float(np.abs(arms).max()), 1e-3)
+
+
+def check_finite(system: MountSystem) -> None:
+    """Raise :class:`InvalidSystemError` if M or K overflow (each input is finite, but a
+    position of 1e308 m squared is not); names the body or the first mount at fault.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> check_finite(load_problem("v6_diesel"))  # finite: returns None
+    """
+    s = system
+    with np.errstate(all="ignore"):
+        if not np.all(np.isfinite(s.mass_matrix())):
+            raise InvalidSystemError("body", "the mass matrix overflows: check its magnitudes")
+        parts = mount_stiffness_matrices(s.positions, s.rates, s.orientations, s.body.cg)
+        for i, k in enumerate(parts):
+            if not np.all(np.isfinite(k)):
+                raise InvalidSystemError(
+                    f"mounts[{i}]",
+                    f"mount {s.mounts[i].name!r}: its stiffness matrix overflows (position "
+                    "times rate squared is beyond floating point): check the magnitudes (units?)",
+                )
+        if not np.all(np.isfinite(np.sum(parts, axis=0))):
+            raise InvalidSystemError("mounts", "the stiffness matrix overflows: check magnitudes")
 
 
 def free_motions(system: MountSystem) -> np.ndarray:

@@ -22,6 +22,7 @@ serves a whole sweep. Criteria add their rows through :class:`NLPContext`.
 from __future__ import annotations
 
 import contextlib
+import logging
 import math
 import signal
 import threading
@@ -50,6 +51,11 @@ from mountopt.optimize.penalties import band_bump
 from mountopt.optimize.problem import RedesignProblem
 from mountopt.optimize.status import from_ipopt
 
+log = logging.getLogger("mountopt")
+#: Design variables from which a build takes about a second or more (about 75 mounts with
+#: every group free: 100 mounts take 1.8 s, 1000 mounts 19 s; bench case 11).
+LONG_BUILD_VARIABLES = 500
+
 __all__ = [
     "HESSIANS",
     "EigenBlock",
@@ -74,6 +80,9 @@ def default_ipopt_options() -> dict[str, Any]:
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
         "print_time": False,
+        # an evaluation that gives NaN (far outside any sane design) is a failed step IPOPT
+        # handles by backtracking: not a message for the user
+        "show_eval_warnings": False,
         "ipopt.tol": 1e-8,
         "ipopt.constr_viol_tol": 1e-8,
         "ipopt.acceptable_tol": 1e-6,
@@ -96,25 +105,29 @@ def frequency_scale(system_frequencies_hz: Any) -> float:
 
 @contextlib.contextmanager
 def _ctrl_c_after_solve():
-    """Let Ctrl-C stop the program, not just the solve.
+    """Let Ctrl-C (and SIGTERM from the CLI) stop the program, not just the solve.
 
     CasADi turns a KeyboardInterrupt during IPOPT into a failed solve
-    (``NonIpopt_Exception_Thrown``) and carries on. Here a SIGINT during the solve only sets
-    a flag; once IPOPT returns, KeyboardInterrupt is raised as the user expects.
+    (``NonIpopt_Exception_Thrown``) and carries on. Here a SIGINT, or a SIGTERM whose handler
+    raises KeyboardInterrupt (the CLI's), during the solve only sets a flag; once IPOPT
+    returns, KeyboardInterrupt is raised as the user expects. Other handlers are left alone.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     hit: list[int] = []
-    previous = signal.getsignal(signal.SIGINT)
-    if previous is not signal.default_int_handler:  # someone else handles SIGINT: leave it
-        yield
-        return
-    signal.signal(signal.SIGINT, lambda signum, frame: hit.append(signum))
+    previous = {
+        sig: signal.getsignal(sig)
+        for sig in (signal.SIGINT, signal.SIGTERM)
+        if signal.getsignal(sig) is signal.default_int_handler
+    }
+    for sig in previous:
+        signal.signal(sig, lambda signum, frame: hit.append(signum))
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     if hit:
         raise KeyboardInterrupt
 
@@ -178,6 +191,7 @@ class StartPoint:
     mu: np.ndarray  # their scaled eigenvalues
     linv: np.ndarray
     scale: float
+    blocks: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)  # all, by name
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -187,6 +201,10 @@ class StartPoint:
     def shares(self) -> np.ndarray:
         """Energy fractions ``(6 DOF, 6 lifted columns)`` at the start."""
         return eigen.whitened_shares(self.V, self.linv)
+
+    def block_shares(self, name: str) -> np.ndarray:
+        """Energy fractions of another lifted block's columns at the start."""
+        return eigen.whitened_shares(self.blocks[name][0], self.linv)
 
 
 class NLPContext:
@@ -271,7 +289,8 @@ class NLPContext:
         """The lifted forced response on ``settings``'s grid (one block per grid)."""
         from mountopt.optimize.response_block import ResponseBlock
 
-        key = (settings.axis, settings.range, settings.points, settings.excitation, settings.extra)
+        # frequencies, loads and rates are parameters: one block per grid size and excitation
+        key = (settings.axis, settings.points, settings.excitation)
         if key not in self._responses:
             self._responses[key] = ResponseBlock(self, settings, self.response_form)
         return self._responses[key]
@@ -428,6 +447,17 @@ class RedesignNLP:
         t_build = time.perf_counter()
         self.problem = problem
         space = problem.space
+        # a build of several seconds says so (the CLI shows mountopt's INFO log on stderr)
+        long_build = space.size >= LONG_BUILD_VARIABLES or (
+            problem.variant == "force" and problem.grid_points > 41
+        )
+        log.log(
+            logging.INFO if long_build else logging.DEBUG,
+            "building the NLP: %d design variables, %d mounts, variant %s ...",
+            space.size,
+            len(space.system.mounts),
+            problem.variant,
+        )
         self.space = space
         self.variant = problem.variant
         self.deadband = problem.needs_deadband
@@ -552,6 +582,11 @@ class RedesignNLP:
         ]
         self._x, self._p = x, ctx.p
         self.build_time_s = time.perf_counter() - t_build
+        log.log(
+            logging.INFO if long_build else logging.DEBUG,
+            "built the NLP in %.1f s",
+            self.build_time_s,
+        )
 
     def values_for(self, problem: Any) -> ParameterValues:
         """Every NLP parameter's value for a problem: its data plus what blocks derive."""
@@ -582,6 +617,10 @@ class RedesignNLP:
             mu=blocks[0][36:],
             linv=ctx.linv,
             scale=self.scale,
+            blocks={
+                blk.name: (b[:36].reshape(6, 6, order="F"), b[36:])
+                for blk, b in zip(ctx.blocks, blocks, strict=True)
+            },
         )
         per_start: dict[NLPParameter, Any] = {}
         for criterion in self.criteria:

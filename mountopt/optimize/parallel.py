@@ -41,20 +41,27 @@ def start_method() -> str:
     return "forkserver" if "forkserver" in methods else "spawn"
 
 
-def die_with_parent() -> None:
+def die_with_parent(parent: int | None = None) -> None:
     """In a worker: end this process when the parent dies (Linux), and let SIGINT reach
-    the parent only (it stops the run and cancels the work)."""
+    the parent only (it stops the run and cancels the work).
+
+    The death signal is SIGKILL: a worker holds nothing to clean up (results go back as
+    text, the parent writes every file), and a forked worker may have inherited a SIGTERM
+    handler that only raises KeyboardInterrupt, which IPOPT's callbacks swallow. SIGTERM from
+    outside gets its default action back for the same reason.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
         import ctypes
 
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         pr_set_pdeathsig = 1
-        libc.prctl(pr_set_pdeathsig, signal.SIGTERM)
-        if os.getppid() == 1:  # the parent died before prctl took effect
-            os._exit(1)
+        libc.prctl(pr_set_pdeathsig, signal.SIGKILL)
     except (OSError, AttributeError):  # not Linux: workers end when their queue closes
-        pass
+        return
+    if parent is not None and os.getppid() != parent:  # it died before prctl took effect
+        os._exit(1)
 
 
 def executor(
@@ -63,10 +70,11 @@ def executor(
     """A process pool of ``jobs`` workers that die with their parent."""
     import multiprocessing as mp
 
+    method = start_method()
     return cf.ProcessPoolExecutor(
         max_workers=jobs,
-        mp_context=mp.get_context(start_method()),
-        initializer=_Init(initializer),
+        mp_context=mp.get_context(method),
+        initializer=_Init(initializer, method),
         initargs=initargs,
     )
 
@@ -74,10 +82,12 @@ def executor(
 class _Init:
     """Picklable worker initialiser: die with the parent, then the caller's own."""
 
-    def __init__(self, fn: Callable[..., None] | None) -> None:
+    def __init__(self, fn: Callable[..., None] | None, method: str) -> None:
         self.fn = fn
+        # fork and spawn make workers children of this process; forkserver of its server
+        self.parent = os.getpid() if method != "forkserver" else None
 
     def __call__(self, *args: Any) -> None:
-        die_with_parent()
+        die_with_parent(self.parent)
         if self.fn is not None:
             self.fn(*args)

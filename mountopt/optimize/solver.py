@@ -21,7 +21,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mountopt.errors import DesignError, InaccurateSolutionWarning, SolverError, did_you_mean
+from mountopt.errors import (
+    DesignError,
+    InaccurateSolutionWarning,
+    SolverError,
+    check_count,
+    check_seed,
+    did_you_mean,
+)
 from mountopt.model.design import DesignSpace
 from mountopt.model.system import MountSystem
 from mountopt.model.validate import nonnegative
@@ -61,18 +68,17 @@ DEFAULT_MAX_ITER = 200
 #: Wall-time cap per start (s): a backstop for large NLPs, far above any converged start
 #: measured (the force NLP: about 0.3 s).
 DEFAULT_MAX_WALL_TIME_S = 30.0
+#: Starts per multistart: 100,000 starts hold 100,000 designs and result rows (about a
+#: minute per thousand on two cores); more is a study, not a multistart.
+MAX_STARTS = 100_000
 
 
 def start_points(
     space: DesignSpace, starts: int, seed: int | None, spread: float = START_SPREAD
 ) -> np.ndarray:
     """``starts`` normalised start designs: the original first, then seeded random ones."""
-    if isinstance(starts, bool) or not isinstance(starts, int | np.integer) or starts < 1:
-        raise DesignError(f"starts must be a positive integer, got {starts!r}")
-    if seed is not None and (
-        isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0
-    ):
-        raise DesignError(f"seed must be a non-negative integer, got {seed!r}")
+    check_count("starts", starts, MAX_STARTS, "split a larger study into runs, or use a sweep")
+    check_seed(seed)
     rng = np.random.default_rng(seed)
     lo = np.maximum(space.lower, -spread)
     hi = np.minimum(space.upper, spread)
@@ -262,7 +268,7 @@ class Redesign:
         self.initial_design = CheckedDesign(problem.space, np.zeros(problem.space.size))
         self.initial_frequencies_hz = self.initial_design.frequencies_hz
         self._fallback: Redesign | None = None
-        self._refined: dict[str, Redesign] = {}
+        self._builds: dict[str, Redesign] = {}  # finer response grids (new structures)
 
     def _build(self, problem: RedesignProblem) -> RedesignNLP:
         o = self.options
@@ -380,19 +386,21 @@ class Redesign:
                     "in the band (design reported)"
                 )
         if problem.uses_response and n_ok and refinements < MAX_REFINEMENTS:
-            extra = self._refinement(problem, chosen)
-            if extra:
-                # the fine grid found more than the NLP's grid: add those points and solve
-                # again from the designs found (the best first; warm starts are cheap)
-                refined = problem.replace(
-                    refine_points=tuple(sorted({*problem.refine_points, *extra}))
-                )
+            refined = self._refined(problem, chosen)
+            if refined is not None:
+                # the fine grid found more than the NLP's grid: a grid with those points, and
+                # again from the designs found (the best first; warm starts are cheap). A
+                # grid of the same size is data, not structure: no new build.
                 key = refined.structure_key()
-                if key not in self._refined:
-                    self._refined[key] = Redesign(refined, options=self.options)
+                if key == problem.structure_key():
+                    sub = self
+                else:
+                    if key not in self._builds:
+                        self._builds[key] = Redesign(refined, options=self.options)
+                    sub = self._builds[key]
                 found = [c.raw.E for c in checked if c.status in st.SUCCESS_STATUSES]
                 again = np.vstack([chosen.raw.E, *[E for E in found if E is not chosen.raw.E]])
-                return self._refined[key]._run(refined, options, again, t_total, refinements + 1)
+                return sub._run(refined, options, again, t_total, refinements + 1)
         result = self._result(
             problem, status, message, checked, best, reported, t_total, refinements
         )
@@ -483,32 +491,46 @@ class Redesign:
             status = st.CHECK_FAILED
         return _Checked(raw, status, f, err, F, S, P, objective, tuple(violations), design)
 
-    def _refinement(self, problem: RedesignProblem, c: _Checked) -> tuple[float, ...]:
-        """Operating points to add: the fine grid's maxima above what the NLP grid sees (the
-        objective's measure), and what the criteria ask for."""
+    def _refined(self, problem: RedesignProblem, c: _Checked) -> RedesignProblem | None:
+        """The problem on a better NLP grid, or None where the grid agrees with the fine
+        check: the fine grid's maxima above what the NLP grid sees (of the objective's
+        measure), and what the criteria ask for, go into the grid."""
         design = c.design or CheckedDesign(problem.space, c.raw.E, _settings_or_none(problem))
-        out: list[float] = []
+        settings = problem.response_settings()
+        measure = settings if problem.variant == "force" else settings.with_measure("rss")
+        old = settings.values
+        nlp_m = measure_values(design.response(measure, "nlp"), measure)
+        add: list[float] = []
         if problem.variant == "force":
-            settings = problem.response_settings()
-            fine = design.response(settings)
-            fine_m = measure_values(fine, settings)
-            nlp_m = measure_values(design.response(settings, "nlp"), settings)
+            fine = design.response(measure)
+            fine_m = measure_values(fine, measure)
             if settings.statistic == "peak":
                 top = float(nlp_m.max())
                 idx = [i for i in _local_maxima(fine_m) if fine_m[i] > top * (1 + REFINE_RTOL) ** 2]
-                out += [float(fine.values[i]) for i in idx[:REFINE_POINTS]]
+                add += [float(fine.values[i]) for i in idx[:REFINE_POINTS]]
             else:
-                grid = design.response(settings, "nlp").values
                 fine_v = statistic_of(fine_m, fine.values, "mean_square")
-                nlp_v = statistic_of(nlp_m, grid, "mean_square")
+                nlp_v = statistic_of(nlp_m, old, "mean_square")
                 if abs(fine_v - nlp_v) > REFINE_RTOL * fine_v:
-                    mid = 0.5 * (grid[1:] + grid[:-1])  # halve every interval
-                    out += mid.tolist()
+                    # the integral needs more points: a finer linear grid (a new build)
+                    return problem.replace(grid_points=2 * settings.points - 1, nlp_grid=None)
         values = self.nlp.values_for(problem).updated(c.raw.start_parameters)
         for criterion in problem.criteria:
-            out += list(criterion.refinement(design, values))
-        known = set(np.round(problem.response_settings().values, 12))
-        return tuple(v for v in out if round(v, 12) not in known)
+            add += list(criterion.refinement(design, values))
+        known = set(np.round(old, 12))
+        add = sorted({round(v, 12) for v in add} - known)
+        if not add:
+            return None
+        # the same number of points, so the same build: the range's ends, the points found,
+        # then the old points where the measure is largest (where the peak can be)
+        keep = [old[0], old[-1], *add[: settings.points - 2]]
+        rest = [
+            old[i]
+            for i in np.argsort(-nlp_m)
+            if round(old[i], 12) not in {round(k, 12) for k in keep}
+        ]
+        grid = sorted(keep + rest[: settings.points - len(keep)])
+        return problem.replace(nlp_grid=tuple(float(v) for v in grid))
 
     def _result(
         self,

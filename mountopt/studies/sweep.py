@@ -15,6 +15,7 @@ Worker processes are forked where that is safe, else started with ``forkserver``
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import datetime as _dt
 import json
 import math
@@ -29,7 +30,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mountopt.errors import DesignError, did_you_mean
+from mountopt.errors import ArgumentTypeError, DesignError, did_you_mean
+from mountopt.io.atomic import exclusive_lock, write_text_atomic
 from mountopt.model.system import MountSystem
 from mountopt.model.validate import check_band
 from mountopt.optimize.problem import RedesignProblem
@@ -102,11 +104,15 @@ def _metadata(spec: SweepSpec) -> dict[str, Any]:
 
 @dataclass(frozen=True, eq=False)
 class SweepResult:
-    """A finished (or loaded) sweep: the table and the spec that made it."""
+    """A finished (or loaded) sweep: the table, the spec that made it, and notes on what was
+    repaired (an unfinished line of a cut run, repeated or out-of-grid rows) or could not be
+    written."""
 
     table: pd.DataFrame
     spec: SweepSpec
     path: Path | None = None
+    notes: tuple[str, ...] = ()
+    write_failed: bool = False
 
     def to_dataframe(self) -> pd.DataFrame:
         return self.table.copy()
@@ -142,15 +148,41 @@ def row_system(row: Mapping[str, Any] | pd.Series, spec: SweepSpec) -> MountSyst
 
 def load_sweep(csv_path: str | os.PathLike[str]) -> SweepResult:
     """Read a sweep CSV and its metadata file."""
+    if not isinstance(csv_path, str | os.PathLike):
+        raise ArgumentTypeError(f"load_sweep: expected a path to a sweep CSV, got {csv_path!r}")
     path = Path(csv_path)
     meta_file = metadata_path(path)
     if not path.exists():
         raise DesignError(f"{path}: no such sweep table")
+    if path.is_dir():
+        raise DesignError(f"{path}: is a folder, not a sweep table")
     if not meta_file.exists():
         raise DesignError(f"{meta_file}: missing; it is written beside the CSV by mountopt sweep")
-    meta = json.loads(meta_file.read_text(encoding="utf-8"))
-    spec = SweepSpec.from_dict(meta["spec"])
-    return SweepResult(read_rows(path), spec, path)
+    spec = read_metadata(meta_file)
+    table, notes = read_rows(path, len(spec.grid))
+    return SweepResult(table, spec, path, tuple(notes))
+
+
+def read_metadata(meta_file: Path) -> SweepSpec:
+    """The spec recorded beside a sweep table; a one-line error if it is broken."""
+    try:
+        meta = json.loads(meta_file.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise DesignError(f"{meta_file}: not a text file (--force starts over)") from None
+    except json.JSONDecodeError as exc:
+        raise DesignError(
+            f"{meta_file}: not valid JSON ({exc.msg} at line {exc.lineno}); --force starts over"
+        ) from None
+    if not isinstance(meta, dict) or not isinstance(meta.get("spec"), dict):
+        raise DesignError(f"{meta_file}: incomplete metadata, no 'spec' (--force starts over)")
+    try:
+        return SweepSpec.from_dict(meta["spec"])
+    except DesignError as exc:
+        raise DesignError(f"{meta_file}: {exc} (--force starts over)") from None
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DesignError(
+            f"{meta_file}: incomplete metadata ({type(exc).__name__}: {exc}); --force starts over"
+        ) from None
 
 
 def _epsilon_range(
@@ -274,15 +306,43 @@ def sweep(
     ):
         raise DesignError(f"points must be a positive integer, got {points!r}")
     out_path = Path(out) if out is not None else None
+    with contextlib.ExitStack() as stack:
+        if out_path is not None:  # one writer at a time, from the first look at the file
+            stack.enter_context(exclusive_lock(out_path))
+        return _sweep_locked(
+            base, kind, points, grid, value_range, epsilon_on, continuation, out_path,
+            resume, force, jobs, executor, progress, compile, solver,
+        )  # fmt: skip
+
+
+def _sweep_locked(
+    base: RedesignProblem,
+    kind: str,
+    points: int | None,
+    grid: Sequence[float] | None,
+    value_range: Sequence[float] | None,
+    epsilon_on: str,
+    continuation: bool,
+    out_path: Path | None,
+    resume: bool,
+    force: bool,
+    jobs: int | None,
+    executor: cf.Executor | None,
+    progress: bool | None,
+    compile: bool | None,
+    solver: SolverOptions,
+) -> SweepResult:
     meta_file = metadata_path(out_path) if out_path else None
     existing_spec = None
-    if out_path is not None and out_path.exists():
+    notes: list[str] = []
+    if out_path is not None and os.path.lexists(out_path):
         if not (resume or force):
+            kind = "is a link" if os.path.islink(out_path) else "exists"
             raise FileExistsError(
-                f"{out_path}: exists; resume it (--resume) or replace it (--force)"
+                f"{out_path}: {kind}; resume it (--resume) or replace it (--force)"
             )
         if resume and meta_file.exists():
-            existing_spec = SweepSpec.from_dict(json.loads(meta_file.read_text())["spec"])
+            existing_spec = read_metadata(meta_file)
 
     automatic_epsilon = grid is None and kind in ("epsilon", "force") and value_range is None
     if automatic_epsilon and existing_spec is not None and existing_spec.kind == kind:
@@ -318,6 +378,7 @@ def sweep(
 
     space = cached_redesign(spec.point_problem(0), spec.compile).space
     columns = columns_for(space)
+    n_grid = len(spec.grid)
 
     done: set[int] = set()
     if out_path is not None:
@@ -329,20 +390,19 @@ def sweep(
                     + "; ".join(diffs[:4])
                     + " (--force starts over)"
                 )
-            done = set(int(p) for p in read_rows(out_path)["point"])
-        elif resume and out_path.exists():
+            existing, found = read_rows(out_path, n_grid)
+            notes += found
+            done = set(int(p) for p in existing["point"])
+        elif resume and os.path.lexists(out_path):
             raise DesignError(
                 f"{out_path}: cannot resume without its metadata file {meta_file.name} "
                 "(--force starts over)"
             )
         else:
-            from mountopt.io.atomic import write_text_atomic
-
-            out_path.parent.mkdir(parents=True, exist_ok=True)
             write_text_atomic(
                 meta_file, json.dumps(_metadata(spec), indent=2) + "\n", overwrite=True
             )
-    todo = [i for i in range(len(spec.grid)) if i not in done]
+    todo = [i for i in range(n_grid) if i not in done]
 
     rows: list[dict[str, Any]] = []
     bar = Progress(len(todo), enabled=progress)
@@ -350,7 +410,7 @@ def sweep(
     previous = None
     if spec.continuation and todo and todo[0] > 0 and (todo[0] - 1) in done:
         # a resumed continuation carries on from the last completed point, as if never cut
-        table = read_rows(out_path)
+        table, _ = read_rows(out_path, n_grid)
         last = table[table["point"] == todo[0] - 1].iloc[0]
         previous = space.changes_from_values(last)
     try:
@@ -360,7 +420,9 @@ def sweep(
                 writer.write(row)
             bar.update(bool(row.get("success")))
         current = (
-            read_rows(out_path) if out_path is not None else pd.DataFrame(rows, columns=columns)
+            read_rows(out_path, n_grid)[0]
+            if out_path is not None
+            else pd.DataFrame(rows, columns=columns)
         )
         for row in _neighbour_check(spec, space, current, jobs, executor):
             if writer is not None:
@@ -371,13 +433,19 @@ def sweep(
         if writer is not None:
             writer.close()
 
-    if out_path is not None:
-        table = add_pareto(_last_per_point(read_rows(out_path)), space)
-        write_table(out_path, table, columns)
-        table = read_rows(out_path)
-    else:
+    if out_path is None:
         table = add_pareto(_last_per_point(pd.DataFrame(rows, columns=columns)), space)
-    return SweepResult(table, spec, out_path)
+        return SweepResult(table, spec, None, tuple(notes))
+    table = add_pareto(_last_per_point(read_rows(out_path, n_grid)[0]), space)
+    try:
+        write_table(out_path, table, columns)
+    except OSError as exc:  # the rows are in the file already: keep the result, say so
+        notes.append(
+            f"{out_path}: could not rewrite the finished table ({exc.strerror or exc}); its "
+            "rows are there, unsorted and without the pareto column"
+        )
+        return SweepResult(table, spec, out_path, tuple(notes), write_failed=True)
+    return SweepResult(read_rows(out_path, n_grid)[0], spec, out_path, tuple(notes))
 
 
 def _last_per_point(df: pd.DataFrame) -> pd.DataFrame:

@@ -39,6 +39,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -189,19 +190,27 @@ def _cell(v: Any) -> str:
 
 
 class RowWriter:
-    """Appends rows to a CSV as they come; every written row is complete and flushed."""
+    """Appends rows to a CSV as they come; every written row is complete and flushed.
+
+    A new table's header is written atomically (replacing a link at the path, never writing
+    through it); rows are appended to that regular file only (``O_NOFOLLOW``).
+    """
 
     def __init__(self, path: Path, columns: Sequence[str], *, append: bool) -> None:
+        from mountopt.io.atomic import open_append, write_text_atomic
+
         self.path = path
         self.columns = list(columns)
-        exists = append and path.exists() and path.stat().st_size > 0
-        if exists:
-            _drop_partial_line(path)
-        self._fh = open(path, "a" if exists else "w", encoding="utf-8", newline="")  # noqa: SIM115
+        header = ",".join(self.columns) + "\n"
+        if append and path.is_symlink():
+            # resuming through a link: the rows become a regular file at the path
+            write_text_atomic(path, path.read_text(encoding="utf-8"), overwrite=True)
+        if not (append and os.path.lexists(path) and path.stat().st_size > 0):
+            write_text_atomic(path, header, overwrite=True)
+        else:
+            _cut_unfinished_line(path)
+        self._fh = open_append(path)
         self._writer = csv.writer(self._fh, lineterminator="\n")
-        if not exists:
-            self._writer.writerow(self.columns)
-            self._fh.flush()
 
     def write(self, row: Mapping[str, Any]) -> None:
         buf = io.StringIO()
@@ -219,18 +228,82 @@ class RowWriter:
         self.close()
 
 
-def _drop_partial_line(path: Path) -> None:
-    """Cut a last line that a kill left unfinished (no trailing newline)."""
+def _cut_unfinished_line(path: Path) -> None:
+    """Cut a last line that a kill left unfinished (no trailing newline), before appending."""
     with open(path, "rb+") as fh:
         data = fh.read()
         if data and not data.endswith(b"\n"):
             fh.truncate(data.rfind(b"\n") + 1)
 
 
-def read_rows(path: Path) -> pd.DataFrame:
-    """Rows of a (possibly partial) sweep CSV."""
-    _drop_partial_line(path)
-    return pd.read_csv(path, keep_default_na=True)
+#: Columns a sweep table must have, and the numeric ones that are checked when present.
+REQUIRED_COLUMNS = ("point", "kind", "status", "success")
+NUMERIC_COLUMNS = ("F", "S", "P", "n_in_band", *FREQ_COLUMNS, "iterations", "solve_time_s")
+
+
+def read_rows(path: Path, grid_size: int | None = None) -> tuple[pd.DataFrame, list[str]]:
+    """The rows of a (possibly partial) sweep CSV, checked, and notes on what was repaired.
+
+    Never modifies the file. A row the file cannot have been written with (a missing
+    header, a point that is not an integer, a number that is not one) is a one-line
+    :class:`~mountopt.errors.DesignError` with the file and line; an unfinished last line
+    (a killed run), points outside the grid and repeated points (a re-solved point: the last
+    row counts) are repaired in the table returned, and said so in the notes.
+    """
+    from mountopt.errors import DesignError
+
+    data = path.read_bytes()
+    notes: list[str] = []
+    if not data.strip():
+        raise DesignError(f"{path}: empty file, not a sweep table (--force starts over)")
+    if not data.endswith(b"\n"):
+        data = data[: data.rfind(b"\n") + 1]
+        notes.append(f"{path}: the last line was unfinished (a run was cut): left out")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise DesignError(f"{path}: not a text file, not a sweep table") from None
+    try:
+        df = pd.read_csv(io.StringIO(text), keep_default_na=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise DesignError(f"{path}: not a readable sweep table ({first})") from None
+    missing = [c for c in REQUIRED_COLUMNS if c not in df.columns]
+    if missing:
+        raise DesignError(
+            f"{path}: no sweep table header (missing columns {', '.join(missing)}); "
+            "--force starts over"
+        )
+    for col in ("point", *[c for c in NUMERIC_COLUMNS if c in df.columns]):
+        raw = df[col]
+        num = pd.to_numeric(raw, errors="coerce")
+        bad = num.isna() & raw.notna() & raw.astype(str).str.strip().ne("")
+        if col == "point":
+            bad = bad | num.isna() | (num != num.round())
+        if bad.any():
+            i = int(np.flatnonzero(bad.to_numpy())[0])
+            raise DesignError(
+                f"{path}:{i + 2}: {col}: expected a number, got {raw.iloc[i]!r} "
+                "(a corrupt row; --force starts over)"
+            )
+        df[col] = num
+    df["point"] = df["point"].astype(int)
+    if grid_size is not None:
+        outside = (df["point"] < 0) | (df["point"] >= grid_size)
+        if outside.any():
+            notes.append(
+                f"{path}: {int(outside.sum())} rows for points outside the grid of "
+                f"{grid_size}: left out"
+            )
+            df = df[~outside]
+    repeated = df["point"].duplicated(keep="last")
+    if repeated.any():
+        notes.append(
+            f"{path}: {int(repeated.sum())} points appear more than once (solved again): "
+            "the last row of each counts"
+        )
+        df = df[~repeated]
+    return df.reset_index(drop=True), notes
 
 
 def write_table(path: Path, df: pd.DataFrame, columns: Iterable[str]) -> None:
