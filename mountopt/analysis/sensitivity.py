@@ -58,7 +58,7 @@ def frequency_sensitivities(
     A = whiten(space.stiffness_matrix(E), linv)
     jac = ca.Function("dA", [E], [ca.jacobian(ca.vec(A), E)])
     lam, v = np.linalg.eigh(whiten(system.stiffness_matrix(), linv))
-    gaps = np.diff(lam) / max(float(lam.max()), 1e-300)
+    gaps = np.diff(lam) / np.maximum(np.abs(lam[1:]), 1e-300)  # each pair on its own scale
     if np.any(gaps < 1e-8):
         warnings.warn(
             "repeated natural frequencies: their sensitivities are not defined",

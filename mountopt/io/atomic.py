@@ -135,7 +135,13 @@ def exclusive_lock(path: Path | str) -> Iterator[None]:
 
     lock = Path(f"{path}.lock")
     lock.parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(lock, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o666 & ~_umask())
+    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0)
+    try:
+        fd = os.open(lock, flags, 0o666 & ~_umask())
+    except OSError as exc:  # name the output; its lock file is ours, not the user's
+        raise type(exc)(
+            exc.errno, f"{exc.strerror} (its lock file {lock.name})", str(path)
+        ) from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
