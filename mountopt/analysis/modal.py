@@ -96,6 +96,25 @@ class ModalAnalysis:
         object.__setattr__(self, "eigenvalues", _frozen(self.eigenvalues))
         object.__setattr__(self, "modes", _frozen(self.modes))
 
+    def _repr_html_(self) -> str:
+        """Jupyter shows the modes as a table (frequency, dominant DOF and its share)."""
+        import html
+
+        e = self.energy_distribution
+        table = pd.DataFrame(
+            {
+                "frequency (Hz)": self.frequencies_hz.round(3),
+                "dominant DOF": [str(e[c].idxmax()) for c in e.columns],
+                "its energy share (%)": [round(float(e[c].max()), 1) for c in e.columns],
+            }
+        )
+        title = html.escape(f"Modes of {self.system.name}")
+        return (
+            f"<p><b>{title}</b></p>"
+            + table.to_html()
+            + ("<p>Energy distribution (%)</p>" + e.round(1).to_html())
+        )
+
     @property
     def frequencies_hz(self) -> pd.Series:
         """Natural frequencies (Hz), ascending, indexed by mode number."""

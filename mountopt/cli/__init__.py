@@ -13,6 +13,7 @@ import logging
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Sequence
 
 from mountopt.cli.errors import one_line as _one_line
@@ -74,6 +75,28 @@ def _progress_on_stderr():
 
 
 @contextlib.contextmanager
+def _warnings_on_stderr():
+    """mountopt's warnings as one line each (``mountopt: warning: ...``), others as Python's.
+
+    The command line decides how warnings show, whatever filters its caller set.
+    """
+    from mountopt.errors import MountoptWarning
+
+    with warnings.catch_warnings():  # restores the filters and showwarning afterwards
+        warnings.simplefilter("default", MountoptWarning)
+        previous = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, MountoptWarning):
+                print(f"mountopt: warning: {message}", file=sys.stderr)
+            else:
+                previous(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
+
+
+@contextlib.contextmanager
 def _terminate_as_interrupt():
     """SIGTERM stops a run as Ctrl-C does: completed work is kept, workers are stopped."""
     if threading.current_thread() is not threading.main_thread():
@@ -103,7 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not argv:
         parser.print_help()
         return EXIT_OK
-    with _terminate_as_interrupt(), _progress_on_stderr():
+    with _terminate_as_interrupt(), _progress_on_stderr(), _warnings_on_stderr():
         try:
             args = parser.parse_args(argv)
             return int(args.run(args))

@@ -177,9 +177,10 @@ def format_analysis(result, extras: dict | None = None) -> str:
 
 def _tolerances(args: argparse.Namespace):
     from mountopt.analysis.montecarlo import Tolerances
-    from mountopt.cli.options import parse_pairs
+    from mountopt.cli.options import TOLERANCE_KINDS, parse_pairs, warn_unlikely_pairs
 
-    values = parse_pairs(args.tolerance, "--tolerance") or {"stiffness": 15.0}
+    values = parse_pairs(args.tolerance, "--tolerance", TOLERANCE_KINDS) or {"stiffness": 15.0}
+    warn_unlikely_pairs("--tolerance", values, TOLERANCE_KINDS)
     if "stiffness" in values:
         values["stiffness"] /= 100.0
     return Tolerances.from_mapping({**values, "distribution": args.distribution})

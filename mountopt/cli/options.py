@@ -20,8 +20,29 @@ __all__ = [
 ]
 
 
-def parse_pairs(pairs: list[str] | None, option: str) -> dict[str, float] | None:
-    """Parse ``NAME=VALUE`` pairs (``--scale orientation=5``)."""
+#: What a unit on a pair's value may be (``--bound position=2mm``), per option and name.
+GROUP_KINDS = {
+    "position": "length",
+    "orientation": "angle",
+    "stiffness": "fraction",
+    "rates": "fraction",
+}
+DEFLECTION_KINDS = {
+    **dict.fromkeys(("x", "y", "z", "compression", "lateral", "fore_aft"), "length"),
+    **dict.fromkeys(("rx", "ry", "rz"), "angle"),
+}
+TOLERANCE_KINDS = {"position": "length", "orientation": "angle", "stiffness": "percent"}
+
+
+def parse_pairs(
+    pairs: list[str] | None, option: str, kinds: dict[str, str] | None = None
+) -> dict[str, float] | None:
+    """Parse ``NAME=VALUE`` pairs (``--scale orientation=5``).
+
+    With ``kinds`` (name -> ``"length"``, ``"angle"``, ``"fraction"`` or ``"percent"``) a
+    value may carry a unit (``position=2mm``, ``orientation=0.1rad``, ``stiffness=10%``),
+    converted to the option's own unit (m, deg, a fraction, a percentage).
+    """
     if not pairs:
         return None
     out: dict[str, float] = {}
@@ -37,8 +58,39 @@ def parse_pairs(pairs: list[str] | None, option: str) -> dict[str, float] | None
         try:
             out[name] = float(value)
         except ValueError:
-            raise DesignError(f"{option} {name}: expected a number, got {value!r}") from None
+            kind = (kinds or {}).get(name)
+            if kind is None:
+                raise DesignError(f"{option} {name}: expected a number, got {value!r}") from None
+            from mountopt.io.units import parse_quantity
+
+            as_fraction = kind in ("fraction", "percent")
+            out[name] = parse_quantity(
+                value, "fraction" if as_fraction else kind, f"{option} {name}"
+            )
+            if kind == "percent":
+                out[name] *= 100.0
     return out
+
+
+def warn_unlikely(given: str, meant: str) -> None:
+    """A one-line warning for a value that looks like the wrong unit (never an error)."""
+    import warnings
+
+    from mountopt.errors import PlausibilityWarning
+
+    warnings.warn(f"{given}: {meant}", PlausibilityWarning, stacklevel=2)
+
+
+def warn_unlikely_pairs(option: str, values: dict[str, float] | None, kinds: dict[str, str]):
+    """Lengths above 0.5 m, fractions above 1 or percentages below 1 look like a wrong unit."""
+    for name, v in (values or {}).items():
+        given, kind = f"{option} {name}={v:g}", kinds.get(name)
+        if kind == "length" and abs(v) > 0.5:
+            warn_unlikely(given, f"that is {v:g} m; mm? write {name}={v:g}mm")
+        elif kind == "fraction" and abs(v) > 1:
+            warn_unlikely(given, f"that is +-{100 * v:g} %; write {name}={v:g}% for {v:g} %")
+        elif kind == "percent" and 0 < abs(v) < 1:
+            warn_unlikely(given, f"that is {v:g} %; a fraction? write {name}={100 * v:g}")
 
 
 def add_problem_arguments(p: argparse.ArgumentParser, *, variant: bool = True) -> None:
@@ -298,6 +350,15 @@ def criteria_from_args(args: argparse.Namespace) -> list[Any]:
     from mountopt import criteria
 
     out: list[Any] = []
+    for option, pct in (
+        ("--min-energy-share", args.min_energy_share),
+        ("--robust-stiffness", args.robust_stiffness),
+        ("--robust-share", args.robust_share),
+    ):
+        if pct is not None and 0 < pct < 1:
+            warn_unlikely(
+                f"{option} {pct:g}", f"that is {pct:g} %; a fraction? write {100 * pct:g}"
+            )
     if args.min_energy_share is not None:
         out.append(criteria.MinEnergyShare(args.min_energy_share))
     if args.robust_stiffness is not None:
@@ -308,7 +369,9 @@ def criteria_from_args(args: argparse.Namespace) -> list[Any]:
         out.append(criteria.MinSeparation(args.min_separation))
     if args.max_deflection:
         out.append(
-            criteria.StaticDeflectionLimits(parse_pairs(args.max_deflection, "--max-deflection"))
+            criteria.StaticDeflectionLimits(
+                _checked_pairs(args.max_deflection, "--max-deflection", DEFLECTION_KINDS)
+            )
         )
     if args.roll_axis_angle is not None:
         out.append(criteria.RollAxisAlignment(args.roll_axis_angle))
@@ -322,6 +385,13 @@ def criteria_from_args(args: argparse.Namespace) -> list[Any]:
         out.append(criteria.FrequencyRange(*args.frequency_range))
     out.extend(_rate_ratios(args.rate_ratio or []))
     return out
+
+
+def _checked_pairs(pairs: list[str] | None, option: str, kinds: dict[str, str]):
+    """:func:`parse_pairs` with units, and a warning where a value looks like the wrong unit."""
+    values = parse_pairs(pairs, option, kinds)
+    warn_unlikely_pairs(option, values, kinds)
+    return values
 
 
 def _rate_ratios(items: list[str]) -> list[Any]:
@@ -357,8 +427,8 @@ def problem_options(args: argparse.Namespace) -> dict[str, Any]:
         "band": None if args.band is None else check_band(args.band),
         "mounts": args.mounts,
         "deadband": args.deadband,
-        "scales": parse_pairs(args.scale, "--scale") or {},
-        "bounds": parse_pairs(args.bound, "--bound") or {},
+        "scales": _checked_pairs(args.scale, "--scale", GROUP_KINDS) or {},
+        "bounds": _checked_pairs(args.bound, "--bound", GROUP_KINDS) or {},
         "fix": tuple(args.fix or ()),
         "link_rates": tuple(args.link_rates or ()),
         "margin": args.margin,

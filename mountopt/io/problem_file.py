@@ -38,16 +38,24 @@ from __future__ import annotations
 import os
 import re
 import tomllib
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mountopt.errors import InvalidSystemError, ProblemFileError, did_you_mean
+from mountopt.errors import (
+    InvalidSystemError,
+    PlausibilityWarning,
+    ProblemFileError,
+    did_you_mean,
+)
 from mountopt.io import toml_writer
 from mountopt.io.atomic import write_text_atomic
 from mountopt.io.registry import find_problem, shipped_problems
+from mountopt.io.units import convert_problem_data, unit_factors
 from mountopt.model.forcing import DynamicRates, Excitation, OperatingRange
+from mountopt.model.plausibility import plausibility_notes
 from mountopt.model.restraint import check_conditioning, check_finite, check_restrained
 from mountopt.model.system import Body, LoadCase, Mount, MountSystem
 from mountopt.model.validate import number, vector
@@ -73,6 +81,7 @@ TOP_KEYS = {
     "excitations",
     "operating",
     "reference",
+    "units",
 }
 BODY_KEYS = {"mass", "inertia", "cg", "gravity", "dimensions", "crank_axis", "inertia_check"}
 LOAD_CASE_KEYS = {"name", "force", "moment", "gravity"}
@@ -87,6 +96,8 @@ MOUNT_KEYS = {
     "damping",
     "dynamic",
     "support_stiffness",
+    "compression_axis",
+    "lateral_axis",
 }
 DYNAMIC_KEYS = {"frequency_hz", "stiffness", "loss_factor"}
 EXCITATION_KEYS = {
@@ -230,6 +241,10 @@ def system_from_dict(
     ctx = _Context(path, text)
     _require_table(ctx, "", data)
     _check_keys(ctx, "", data, TOP_KEYS)
+    units: dict[str, str] = {}
+    if "units" in data:  # converted once, here; the system remembers them for writing
+        units = dict(_require_table(ctx, "units", data["units"]))
+        data = convert_problem_data(data, unit_factors(units, ctx.error))
     if "body" not in data:
         raise ctx.error("body", "missing key: the [body] table is required")
     body_data = _require_table(ctx, "body", data["body"])
@@ -247,6 +262,7 @@ def system_from_dict(
         ctx, data, "mounts", MOUNT_KEYS, MOUNT_REQUIRED, required=True
     ):
         fields.setdefault("name", str(i + 1))
+        _axes_to_orientation(ctx, key, fields)
         try:
             if "dynamic" in fields:
                 table = _require_table(ctx, f"{key}.dynamic", fields["dynamic"])
@@ -273,7 +289,11 @@ def system_from_dict(
             excitations.append(Excitation(**fields))
         except InvalidSystemError as exc:
             raise ctx.error(key + exc.key.removeprefix("excitation"), exc.message) from None
-    meta: dict[str, Any] = {"load_cases": tuple(cases), "excitations": tuple(excitations)}
+    meta: dict[str, Any] = {
+        "load_cases": tuple(cases),
+        "excitations": tuple(excitations),
+        "units": tuple(units.items()),
+    }
     if "operating" in data:
         table = _require_table(ctx, "operating", data["operating"])
         _check_keys(ctx, "operating", table, OPERATING_KEYS)
@@ -304,15 +324,38 @@ def system_from_dict(
     return system
 
 
+def _axes_to_orientation(ctx: _Context, key: str, fields: dict[str, Any]) -> None:
+    """``compression_axis`` (and ``lateral_axis``) in place of ``orientation``: the angles."""
+    from mountopt.model.assembly import angles_from_axes
+
+    if "lateral_axis" in fields and "compression_axis" not in fields:
+        raise ctx.error(f"{key}.lateral_axis", "needs compression_axis as well")
+    if "compression_axis" not in fields:
+        return
+    if "orientation" in fields:
+        raise ctx.error(f"{key}.compression_axis", "give orientation or compression_axis, not both")
+    axes = {k: fields.pop(k) for k in ("compression_axis", "lateral_axis") if k in fields}
+    for k, v in axes.items():
+        try:
+            vector(f"{key}.{k}", v)  # numbers, three of them, or the usual one-line error
+        except InvalidSystemError as exc:
+            raise ctx.error(exc.key, exc.message) from None
+    try:
+        fields["orientation"] = angles_from_axes(*axes.values()).tolist()
+    except ValueError as exc:
+        which = "lateral_axis" if "lateral" in str(exc) else "compression_axis"
+        raise ctx.error(f"{key}.{which}", str(exc)) from None
+
+
 def check_finite_statics(system: MountSystem) -> None:
     """Every static load gives finite deflections and forces (else: the input's magnitude)."""
     import numpy as np
 
-    k = system.stiffness_matrix()
-    loads = system.static_loads()
     names = ["gravity", *[c.name for c in system.load_cases]]
     keys = ["body.gravity", *[f"load_cases[{i}]" for i in range(len(system.load_cases))]]
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"):  # an overflow is reported below, as one line
+        k = system.stiffness_matrix()
+        loads = system.static_loads()
         for name, key in zip(names, keys, strict=True):
             x = np.linalg.solve(k, loads[name])
             forces = k @ x
@@ -442,12 +485,19 @@ def load_problem(source: str | os.PathLike[str]) -> MountSystem:
     276.7
     """
     path, text = _read(source)
-    return system_from_dict(_parse(text, path), path, text)
+    return _noted(system_from_dict(_parse(text, path), path, text), path)
 
 
 def loads_problem(text: str, path: object = "<string>") -> MountSystem:
     """Parse problem-file text (see :func:`load_problem`)."""
-    return system_from_dict(_parse(text, path), path, text)
+    return _noted(system_from_dict(_parse(text, path), path, text), path)
+
+
+def _noted(system: MountSystem, path: object) -> MountSystem:
+    """Warn (:class:`~mountopt.errors.PlausibilityWarning`) of what looks like wrong units."""
+    for note in plausibility_notes(system):
+        warnings.warn(f"{path}: {note}", PlausibilityWarning, stacklevel=3)
+    return system
 
 
 def problem_reference(source: str | os.PathLike[str]) -> Reference | None:
@@ -493,6 +543,10 @@ def system_to_dict(system: MountSystem) -> dict[str, Any]:
         data["operating"] = {
             k: list(v) for k, v in (("rpm", op.rpm), ("frequency_hz", op.frequency_hz)) if v
         }
+    if system.units:  # written back in the file's own units
+        units = dict(system.units)
+        data = {**convert_problem_data(data, unit_factors(units, ValueError), inverse=True)}
+        data = {"units": units, **data}
     return data
 
 
@@ -562,10 +616,36 @@ _UNITS = {
 }
 
 
+#: The comment keys of :data:`_UNITS` that a ``[units]`` table changes, and by which key.
+_UNIT_COMMENTS = {
+    "body.mass": "mass",
+    "body.inertia": "inertia",
+    "body.cg": "length",
+    "body.dimensions": "length",
+    "mounts.position": "length",
+    "mounts.stiffness": "stiffness",
+    "mounts.orientation": "angle",
+    "mounts.damping": "damping",
+    "mounts.support_stiffness": "stiffness",
+    "excitations.point": "length",
+}
+
+
 def dumps_problem(system: MountSystem, header: str = "") -> str:
-    """Problem-file text of a system; reading it back gives an equal system."""
+    """Problem-file text of a system; reading it back gives an equal system.
+
+    A system read from a file with a ``[units]`` table is written in those units (equal
+    after reading back to about 1e-15 relative, the conversion's rounding).
+    """
     lines = [f"# {h}" if h else "#" for h in header.splitlines()]
-    text = toml_writer.dumps(system_to_dict(system), comments=_UNITS)
+    comments = dict(_UNITS)
+    units = dict(system.units)
+    for key, kind in _UNIT_COMMENTS.items():
+        if kind in units:
+            note = comments[key]  # "N/m: compression, ..." or "m, for drawing": keep the note
+            cut = min((i for i in (note.find(":"), note.find(",")) if i >= 0), default=len(note))
+            comments[key] = units[kind] + note[cut:]
+    text = toml_writer.dumps(system_to_dict(system), comments=comments)
     return ("\n".join(lines) + "\n\n" if lines else "") + text
 
 

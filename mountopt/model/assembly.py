@@ -24,6 +24,7 @@ from mountopt.model.backend import CasadiOps, NumpyOps, ops_for
 
 __all__ = [
     "DEG",
+    "angles_from_axes",
     "angles_from_rotation",
     "mass_matrix",
     "mount_deflections",
@@ -86,6 +87,39 @@ def angles_from_rotation(rot: Any) -> np.ndarray:
         tx = 0.0
         tz = math.atan2(-r[0, 1], r[1, 1])
     return np.degrees([tx, ty, tz])
+
+
+def angles_from_axes(compression: Any, lateral: Any = None) -> np.ndarray:
+    """Angles theta_X, theta_Y, theta_Z (deg) whose mount axes are the given directions.
+
+    ``compression`` is the compression axis in body coordinates (any length, any sign:
+    a rate acts alike both ways). ``lateral``, optional, fixes the roll about it: its part
+    normal to ``compression`` becomes the lateral axis. Without it theta_X = 0. ValueError
+    for a zero vector or a lateral axis along the compression axis.
+
+    Examples
+    --------
+    >>> angles_from_axes([0.0, 0.0, 1.0]).round(9).tolist()  # compression vertical
+    [0.0, -90.0, 0.0]
+    >>> rotation_matrix(angles_from_axes([1.0, 1.0, 0.0], [0.0, 0.0, 1.0]))[:, 1].round(9) + 0.0
+    array([0., 0., 1.])
+    """
+    c = np.asarray(compression, dtype=float)
+    if c.shape != (3,) or not np.all(np.isfinite(c)) or np.linalg.norm(c) == 0:
+        raise ValueError("the compression axis must be a nonzero vector [x, y, z]")
+    c = c / np.linalg.norm(c)
+    if lateral is None:
+        ty = math.asin(float(np.clip(-c[2], -1.0, 1.0)))
+        tz = math.atan2(c[1], c[0]) if math.hypot(c[0], c[1]) > 1e-12 else 0.0
+        return np.degrees([0.0, ty, tz])
+    lat = np.asarray(lateral, dtype=float)
+    if lat.shape != (3,) or not np.all(np.isfinite(lat)):
+        raise ValueError("the lateral axis must be a vector [x, y, z]")
+    lat = lat - (lat @ c) * c
+    if np.linalg.norm(lat) < 1e-9 * max(1.0, float(np.linalg.norm(lateral))):
+        raise ValueError("the lateral axis lies along the compression axis")
+    lat = lat / np.linalg.norm(lat)
+    return angles_from_rotation(np.column_stack([c, lat, np.cross(c, lat)]))
 
 
 def skew(r: Any, ops: Ops | None = None) -> Any:

@@ -333,6 +333,9 @@ class MountSystem:
     load_cases: tuple[LoadCase, ...] = ()
     excitations: tuple[Excitation, ...] = ()
     operating: OperatingRange | None = None
+    #: The problem file's ``[units]`` (key, unit string) pairs: values here are always SI,
+    #: these say how to write them back.
+    units: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.body, Body):
@@ -380,6 +383,13 @@ class MountSystem:
         for key in ("name", "title", "source"):
             if not isinstance(getattr(self, key), str):
                 raise InvalidSystemError(key, "expected a string")
+        try:
+            units = dict(self.units)
+        except (TypeError, ValueError):
+            raise InvalidSystemError("units", "expected (key, unit string) pairs") from None
+        if not all(isinstance(k, str) and isinstance(v, str) for k, v in units.items()):
+            raise InvalidSystemError("units", "expected (key, unit string) pairs")
+        object.__setattr__(self, "units", tuple(units.items()))
 
     # --- arrays of the design, one row per mount -------------------------------------
     @property

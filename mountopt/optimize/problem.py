@@ -17,11 +17,12 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from mountopt.errors import ArgumentTypeError, DesignError, did_you_mean
+from mountopt.errors import ArgumentTypeError, DesignError, PlausibilityWarning, did_you_mean
 from mountopt.model.design import DEFAULT_VARY, DesignSpace
 from mountopt.model.system import MountSystem
 from mountopt.model.validate import check_band, nonnegative
@@ -317,7 +318,9 @@ class RedesignProblem:
 
             if "system" not in data:
                 raise DesignError("redesign problem data without its system")
-            system = loads_problem(data["system"], f"<problem {data.get('system_name', '?')}>")
+            with warnings.catch_warnings():  # the user saw them when the file was loaded
+                warnings.simplefilter("ignore", PlausibilityWarning)
+                system = loads_problem(data["system"], f"<problem {data.get('system_name', '?')}>")
         kwargs = {k: data[k] for k in cls.option_names() if k in data}
         for k in ("band", "rpm", "frequency_hz", "measure_point", "nlp_grid"):
             if kwargs.get(k) is not None:

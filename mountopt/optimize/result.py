@@ -316,6 +316,19 @@ class OptimizationResult:
             index=pd.Index(range(1, 7), name="mode"),
         )
 
+    def _repr_html_(self) -> str:
+        """Jupyter shows the status, the frequencies and the changes as tables."""
+        import html
+
+        head = html.escape(f"{self.status} ({'success' if self.success else 'not a success'})")
+        parts = [
+            f"<p><b>Redesign of {html.escape(self.initial.name)}</b>: {head}</p>",
+            f"<p>{html.escape(self.message)}</p>",
+            self.frequencies.to_html(float_format=lambda v: f"{v:.3f}"),
+            self.changes.to_html(index=False),
+        ]
+        return "".join(parts)
+
     # --- serialisation, from the parts ---------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: status, the design and penalties at the top, then the rest by part."""

@@ -12,6 +12,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import json
+import math
 import time
 import warnings
 from collections.abc import Mapping, Sequence
@@ -639,12 +640,23 @@ class Redesign:
         if status in st.SUCCESS_STATUSES:
             if problem.variant == "clear-band":
                 edge = f" (margin {problem.margin:g} Hz)" if problem.margin else ""
-                return f"all frequencies outside {lo:g}-{hi:g} Hz{edge}; {starts}"
+                return (
+                    f"all frequencies outside {lo:g}-{hi:g} Hz{edge}"
+                    f"{_nearness(c.frequencies_hz, lo, hi)}; {starts}"
+                )
             if problem.variant == "force":
                 s = problem.response_settings()
                 return f"{s.label()} {c.objective:.4g} {s.unit} (fine grid); {starts}"
             n_in = int(count_in_band(c.frequencies_hz, lo, hi))
-            return f"{n_in} frequencies in {lo:g}-{hi:g} Hz, F = {c.F:.4g}; {starts}"
+            if n_in:  # a converged penalty solve is not a cleared band: say so first
+                return (
+                    f"the band is not cleared: {n_in} frequencies left in {lo:g}-{hi:g} Hz "
+                    f"(F = {c.F:.4g}; --variant clear-band clears it); {starts}"
+                )
+            return (
+                f"0 frequencies in {lo:g}-{hi:g} Hz{_nearness(c.frequencies_hz, lo, hi)}, "
+                f"F = {c.F:.4g}; {starts}"
+            )
         if status == st.INFEASIBLE:
             return (
                 "infeasible: no start found a design that meets every constraint "
@@ -824,3 +836,26 @@ def optimize(
     else:
         problem = RedesignProblem(system, **problem_kw)
     return Redesign(problem, options=SolverOptions(**solver_kw)).solve()
+
+
+#: A stiffness tolerance of +-10 % moves every frequency by at most sqrt(1.1) - 1 = 4.9 %
+#: (frequencies are monotone in every rate): closer to the band than that is fragile.
+_FRAGILE = math.sqrt(1.1) - 1
+
+
+def _nearness(frequencies_hz: np.ndarray, lo: float, hi: float) -> str:
+    """How near the band the closest frequency sits, and what to do when that is fragile."""
+    f = np.asarray(frequencies_hz, dtype=float)
+    below, above = f[f <= lo], f[f >= hi]
+    gaps = [(lo - below.max(), float(below.max()), "below")] if below.size else []
+    gaps += [(above.min() - hi, float(above.min()), "above")] if above.size else []
+    if not gaps:
+        return ""
+    gap, at, side = min(gaps)
+    text = f", nearest {at:.4g} Hz ({gap:.3g} Hz {side})"
+    if gap < _FRAGILE * at:
+        text += (
+            "; a +-10 % stiffness tolerance moves it by up to 4.9 %: "
+            "--margin or --robust-stiffness 10 keeps it clear"
+        )
+    return text

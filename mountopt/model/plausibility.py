@@ -1,0 +1,134 @@
+"""Plausibility of a mounted body: input that is valid but unlike any mounted machine.
+
+Wrong units are the usual cause (a stiffness in N/mm read as N/m gives 0.1-0.4 Hz; positions
+in mm give rotational modes of thousands of Hz). These are notes, never errors: a test rig
+may really sit at 0.3 Hz. Each note is one line naming what looks wrong and the likely fix.
+
+The limits, and why:
+
+* natural frequencies between 0.5 and 500 Hz: soft mounts on a heavy body give ~1 Hz, stiff
+  bushes on a small unit a few hundred;
+* static sag under the weight at most 30 mm (C.G. translation or any mount's deflection):
+  elastomer mounts deflect a few mm, the softest air springs a few cm;
+* mount positions within 10 m of the C.G.;
+* radii of gyration against ``body.dimensions``: no body has a radius of gyration about an
+  axis larger than the half-diagonal of its box across that axis (all the mass in the
+  corners), and a machine whose radius is below a fifth of a uniform box's is not one body
+  of that size.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mountopt.model.eigen import eigenvalues, hz
+from mountopt.model.system import DOF_LABELS, MountSystem
+
+__all__ = ["HIGH_HZ", "LOW_HZ", "MAX_POSITION_M", "MAX_SAG_M", "plausibility_notes"]
+
+LOW_HZ = 0.5
+HIGH_HZ = 500.0
+MAX_SAG_M = 0.03
+MAX_POSITION_M = 10.0
+_MIN_GYRATION_OF_BOX = 0.2
+
+
+def plausibility_notes(system: MountSystem) -> list[str]:
+    """One line per implausible property of ``system`` (empty when all looks like a machine).
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> plausibility_notes(load_problem("v6_diesel"))
+    []
+    """
+    notes = []
+    with np.errstate(all="ignore"):
+        f = np.asarray(hz(eigenvalues(system.stiffness_matrix(), system.mass_matrix())))
+    if np.all(np.isfinite(f)):
+        low, high = f[f < LOW_HZ], f[f > HIGH_HZ]
+        if low.size:
+            notes.append(
+                f"natural frequencies {_span(low)} Hz are below {LOW_HZ} Hz, unlike mounted "
+                'machinery: rates in N/mm? say so with [units] stiffness = "N/mm" (or mass '
+                "in g, inertia in kg mm^2?)"
+            )
+        if high.size:
+            notes.append(
+                f"natural frequencies {_span(high)} Hz are above {HIGH_HZ:g} Hz, unlike mounted "
+                'machinery: positions in mm? say so with [units] length = "mm" (or rates far '
+                "too stiff, or inertia in t m^2?)"
+            )
+    far = np.linalg.norm(system.positions - np.asarray(system.body.cg), axis=1)
+    if far.max() > MAX_POSITION_M:
+        notes.append(
+            f"mounts up to {_number(float(far.max()))} m from the C.G.: positions in mm? say so "
+            'with [units] length = "mm"'
+        )
+    notes += _sag_notes(system)
+    notes += _gyration_notes(system)
+    return notes
+
+
+def _number(v: float) -> str:
+    return f"{v:.3g}" if abs(v) < 1000 else f"{v:,.0f}"
+
+
+def _span(values: np.ndarray) -> str:
+    lo, hi = float(values.min()), float(values.max())
+    return _number(lo) if np.isclose(lo, hi) else f"{_number(lo)}-{_number(hi)}"
+
+
+def _sag_notes(system: MountSystem) -> list[str]:
+    from mountopt.model.assembly import mount_deflections  # the static solve's own kernel
+
+    weight = np.concatenate([system.body.mass * np.asarray(system.body.gravity), np.zeros(3)])
+    if not np.any(weight):
+        return []
+    with np.errstate(all="ignore"):
+        try:
+            x = np.linalg.solve(system.stiffness_matrix(), weight)
+            d = np.asarray(
+                mount_deflections(
+                    list(system.positions), list(system.orientations), x, system.body.cg
+                )
+            )
+        except (np.linalg.LinAlgError, ValueError):
+            return []
+    cg = float(np.linalg.norm(x[:3]))
+    worst = float(np.max(np.abs(d))) if d.size else 0.0
+    if not (np.isfinite(cg) and np.isfinite(worst)) or max(cg, worst) <= MAX_SAG_M:
+        return []
+    return [
+        f"the static sag under the weight is {_number(1000 * max(cg, worst))} mm (more than "
+        f"{1000 * MAX_SAG_M:g} mm): rates too soft for the mass, or rates in N/mm and the "
+        'mass in kg? say so with [units] stiffness = "N/mm"'
+    ]
+
+
+def _gyration_notes(system: MountSystem) -> list[str]:
+    body = system.body
+    if body.dimensions is None:
+        return []
+    box = np.asarray(body.dimensions, dtype=float)
+    inertia = np.asarray(body.inertia, dtype=float)
+    notes = []
+    for i, axis in enumerate(DOF_LABELS[3:]):
+        others = [j for j in range(3) if j != i]
+        radius = float(np.sqrt(max(inertia[i, i], 0.0) / body.mass))
+        corner = float(np.sqrt(np.sum((box[others] / 2) ** 2)))  # all mass in the corners
+        uniform = float(np.sqrt(np.sum(box[others] ** 2) / 12))  # a solid box
+        if radius > corner * (1 + 1e-9):
+            notes.append(
+                f"body.inertia: the radius of gyration about {axis[-1]} is {radius:.3g} m, more "
+                f"than any body of body.dimensions can have ({corner:.3g} m, all the mass in "
+                'its corners): inertia in kg mm^2? say so with [units] inertia = "kg*mm^2"'
+                " (or dimensions in mm?)"
+            )
+        elif radius < _MIN_GYRATION_OF_BOX * uniform:
+            notes.append(
+                f"body.inertia: the radius of gyration about {axis[-1]} is {radius:.3g} m, under "
+                f"a fifth of a uniform box of body.dimensions ({uniform:.3g} m): the mass in g, "
+                "or the inertia or dimensions in other units?"
+            )
+    return notes
