@@ -85,11 +85,11 @@ def warn_unlikely_pairs(option: str, values: dict[str, float] | None, kinds: dic
     """Lengths above 0.5 m, fractions above 1 or percentages below 1 look like a wrong unit."""
     for name, v in (values or {}).items():
         given, kind = f"{option} {name}={v:g}", kinds.get(name)
-        if kind == "length" and abs(v) > 0.5:
+        if kind == "length" and v > 0.5:  # (a negative value is an error of its own)
             warn_unlikely(given, f"that is {v:g} m; mm? write {name}={v:g}mm")
-        elif kind == "fraction" and abs(v) > 1:
+        elif kind == "fraction" and v > 1:
             warn_unlikely(given, f"that is +-{100 * v:g} %; write {name}={v:g}% for {v:g} %")
-        elif kind == "percent" and 0 < abs(v) < 1:
+        elif kind == "percent" and 0 < v < 1:
             warn_unlikely(given, f"that is {v:g} %; a fraction? write {name}={100 * v:g}")
 
 
