@@ -47,9 +47,12 @@ def test_optimize_json_and_out(cli, tmp_path):
     assert d["success"] is True
     assert len(d["frequencies_hz"]) == 6
     assert len(d["starts"]) == 3
-    np.testing.assert_allclose(
-        mountopt.natural_frequencies(mountopt.load_problem(out)), d["frequencies_hz"], rtol=1e-12
-    )
+    # the file holds the design rounded to 0.01 mm, 1 N/m, 0.001 deg, checked again: its
+    # frequencies are the reported rounded ones, within 1e-3 Hz of the optimum's
+    written = mountopt.natural_frequencies(mountopt.load_problem(out))
+    assert d["rounded"]["ok"] is True and d["rounded"]["violations"] == []
+    np.testing.assert_allclose(written, d["rounded"]["frequencies_hz"], rtol=1e-12)
+    np.testing.assert_allclose(written, d["frequencies_hz"], atol=1e-3)
     # again: refuses to overwrite, says so in one line, exit 2; --force replaces it
     again = cli("optimize", "v6_diesel", "--band", "9", "13.5", "--out", out)
     assert again.code == 2

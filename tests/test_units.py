@@ -89,7 +89,9 @@ def test_a_redesign_is_written_in_the_files_units(tmp_path, cli):
     assert data["units"]["length"] == "mm"
     assert 100 < abs(data["mounts"][1]["position"][0]) < 500  # mm, not m
     f = mountopt.analyze(mountopt.load_problem(out)).frequencies_hz.to_numpy()
-    np.testing.assert_allclose(f, json.loads(r.out)["frequencies_hz"], rtol=1e-9)
+    np.testing.assert_allclose(f, json.loads(r.out)["rounded"]["frequencies_hz"], rtol=1e-12)
+    # written on the 0.01 mm grid, in mm: two decimals at most
+    assert all(round(x, 2) == x for m in data["mounts"] for x in m["position"])
 
 
 @pytest.mark.parametrize(

@@ -47,3 +47,48 @@ def test_jupyter_shows_tables(v6, cleared):
     page = cleared._repr_html_()
     assert page.count("<table") == 2 and "optimal (success)" in page
     assert "theta_y" in page and "8.999" in page
+
+
+# --- written designs on a grid, checked again -----------------------------------------------
+def test_rounding_is_checked_again(cleared):
+    import numpy as np
+
+    fine = cleared.rounded()  # 0.01 mm, 1 N/m, 0.001 deg
+    assert fine.ok and np.abs(fine.frequencies_hz - cleared.frequencies_hz).max() < 1e-3
+    coarse = cleared.rounded({"position": 0.001})
+    # the design sits 0.001 Hz from the band: a 1 mm grid puts mode 4 back into it
+    assert not coarse.ok and "band clearance" in coarse.violations[0]
+    f = mountopt.analyze(coarse.system).frequencies_hz.to_numpy()
+    np.testing.assert_allclose(coarse.frequencies_hz, f, rtol=1e-12)
+    assert ((f > 9.0) & (f < 13.5)).any()
+
+
+def test_rounding_grids(cleared, v6):
+    import numpy as np
+
+    r = cleared.rounded({"position": 0.0005, "stiffness": ("relative", 0.01), "orientation": 0.5})
+    s = r.system
+    moved = s.positions != v6.positions
+    assert moved.any() and np.allclose(
+        s.positions[moved] / 5e-4, np.round(s.positions[moved] / 5e-4)
+    )
+    turned = s.orientations != v6.orientations
+    assert turned.any() and np.allclose(
+        s.orientations[turned] / 0.5, np.round(s.orientations[turned] / 0.5)
+    )
+    pct = 100 * (s.rates / v6.rates - 1)
+    np.testing.assert_allclose(pct, np.round(pct), atol=1e-9)  # whole percent changes
+
+
+def test_round_on_the_command_line(cli, tmp_path):
+    out = tmp_path / "r.toml"
+    r = cli("optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "clear-band",
+            "--starts", "2", "--out", str(out), "--round", "position=1mm")  # fmt: skip
+    assert r.code == 1 and not out.exists()
+    assert "did not write" in r.err and "rounded to 1 mm" in r.err and "9 .. 13.5" in r.err
+    r = cli("optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "clear-band",
+            "--margin", "0.5", "--starts", "2", "--out", str(out), "--round", "position=0.1mm")  # fmt: skip
+    assert r.code == 0 and out.exists(), r.err
+    assert "rounded to 0.1 mm, 1 N/m, 0.001 deg" in out.read_text()
+    bad = cli("optimize", "v6_diesel", "--band", "9", "13.5", "--round", "posn=1mm")
+    assert bad.code == 2 and "did you mean 'position'" in bad.err

@@ -44,6 +44,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--out", metavar="NEW.toml", help="write the redesigned system as a problem file"
     )
+    p.add_argument(
+        "--round",
+        nargs="+",
+        action="extend",
+        metavar="GROUP=STEP",
+        help="the grid of the written design, checked again: position=0.5mm stiffness=1%% "
+        "(of each rate) or stiffness=100 (N/m) orientation=0.5 (deg); "
+        "default 0.01 mm, 1 N/m, 0.001 deg",
+    )
     p.add_argument("--changes-csv", metavar="FILE.csv", help="write the table of changes as CSV")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
@@ -148,9 +157,11 @@ def format_result(result) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from mountopt.io.problem_file import load_problem
+    from mountopt.optimize.result import rounding_label
     from mountopt.optimize.solver import optimize
 
     options = problem_options(args)
+    steps = rounding_steps(args.round)
     system = load_problem(args.problem)
     from mountopt.io.atomic import check_writable
 
@@ -171,16 +182,38 @@ def run(args: argparse.Namespace) -> int:
         **solver,
         **options,
     )
+    # the written design is on a grid, checked again (and reported) before it is written
+    rounded = result.rounded(steps) if args.out and result.success else None
     # the result reaches the user first: a write that fails afterwards loses nothing
     if args.json:
-        print(json.dumps(result.to_dict(), allow_nan=False))
+        data = result.to_dict()
+        if rounded is not None:
+            data["rounded"] = rounded.to_dict()
+        print(json.dumps(data, allow_nan=False))
     else:
         print(format_result(result))
     sys.stdout.flush()
     writes = []
+    rounding_failed = False
     if args.out:
-        if result.success:
-            writes.append((args.out, lambda: result.save(args.out, overwrite=args.force)))
+        if rounded is not None:
+            label = rounding_label(rounded.steps)
+            if rounded.ok:
+                shown = ", ".join(f"{f:.3f}" for f in rounded.frequencies_hz)
+                print(f"rounded to {label}: {shown} Hz, every criterion met", file=sys.stderr)
+                writes.append(
+                    (
+                        args.out,
+                        lambda: result.save(args.out, overwrite=args.force, rounded=rounded),
+                    )
+                )
+            else:
+                rounding_failed = True
+                print(
+                    f"did not write {args.out}: rounded to {label} the design fails "
+                    f"{'; '.join(rounded.violations)} (a finer --round, or --margin)",
+                    file=sys.stderr,
+                )
         else:
             print(
                 f"did not write {args.out}: the redesign is not a success ({result.status})",
@@ -193,7 +226,31 @@ def run(args: argparse.Namespace) -> int:
     failed = write_outputs(writes)
     if failed:
         return 2
-    return 0 if result.success else 1
+    return 0 if result.success and not rounding_failed else 1
+
+
+def rounding_steps(items: list[str] | None) -> dict[str, object]:
+    """``--round position=0.5mm stiffness=1% orientation=0.5`` as a rounding grid."""
+    from mountopt.cli.options import parse_pairs
+    from mountopt.errors import DesignError, did_you_mean
+
+    if not items:
+        return {}
+    kinds = {"position": "length", "orientation": "angle", "stiffness": "fraction"}
+    for name in (i.partition("=")[0].strip() for i in items):
+        if name not in kinds:
+            raise DesignError(f"--round: unknown group {name!r}" + did_you_mean(name, kinds))
+    relative = {i.partition("=")[0].strip() for i in items if i.strip().endswith("%")}
+    values = parse_pairs(items, "--round", kinds) or {}
+    steps: dict[str, object] = {}
+    for name, v in values.items():
+        if not v > 0:
+            raise DesignError(f"--round {name}: the step must be positive, got {v:g}")
+        if name == "stiffness":
+            steps[name] = ("relative", v) if name in relative else ("absolute", v)
+        else:
+            steps[name] = v
+    return steps
 
 
 def write_outputs(writes: list[tuple[str, Callable[[], object]]]) -> bool:

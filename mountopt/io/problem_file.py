@@ -635,7 +635,7 @@ def dumps_problem(system: MountSystem, header: str = "") -> str:
     """Problem-file text of a system; reading it back gives an equal system.
 
     A system read from a file with a ``[units]`` table is written in those units (equal
-    after reading back to about 1e-15 relative, the conversion's rounding).
+    after reading back to 1e-12 relative: values are written to 12 significant digits).
     """
     lines = [f"# {h}" if h else "#" for h in header.splitlines()]
     comments = dict(_UNITS)

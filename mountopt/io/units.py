@@ -107,14 +107,19 @@ def unit_factors(table: Mapping[str, Any], error: Callable[[str, str], Exception
     return factors
 
 
-def _scaled(value: Any, factor: float) -> Any:
-    """``value`` (a number or nested lists of numbers) times ``factor``; others unchanged."""
+def _scaled(value: Any, factor: float, digits: int | None = None) -> Any:
+    """``value`` (a number or nested lists of numbers) times ``factor``; others unchanged.
+
+    ``digits`` rounds to that many significant digits (for writing: 0.30984 m is written
+    as 309.84 mm, not 309.84000000000003).
+    """
     if isinstance(value, bool):
         return value
     if isinstance(value, int | float):
-        return value * factor if factor >= 1 else value / (1 / factor)
+        out = value * factor if factor >= 1 else value / (1 / factor)
+        return float(f"{out:.{digits}g}") if digits else out
     if isinstance(value, list | tuple):
-        return [_scaled(v, factor) for v in value]
+        return [_scaled(v, factor, digits) for v in value]
     return value  # not a number: the validation after conversion names it
 
 
@@ -140,7 +145,7 @@ def convert_problem_data(data: Mapping[str, Any], factors: Mapping[str, float], 
 
     def scale(table: Any, key: str, kind: str) -> None:
         if isinstance(table, dict) and key in table and kind in factors:
-            table[key] = _scaled(table[key], f(kind))
+            table[key] = _scaled(table[key], f(kind), 12 if inverse else None)
 
     if isinstance(out.get("body"), Mapping):
         body = out["body"] = dict(out["body"])

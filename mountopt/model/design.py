@@ -486,3 +486,51 @@ class DesignSpace:
         ):
             raise DesignError("the design changes parameters outside this design space")
         return E
+
+
+#: Written designs: 0.01 mm, 1 N/m and 0.001 deg (finer than any drawing or supplier sheet,
+#: coarse enough that a file does not show 15 digits).
+DEFAULT_ROUNDING: dict[str, Any] = {
+    "position": 1e-5,
+    "stiffness": ("absolute", 1.0),
+    "orientation": 1e-3,
+}
+
+
+def _on_grid(value: float, step: float) -> float:
+    return float(f"{round(value / step) * step:.12g}")  # .12g: no 0.22500000000000003
+
+
+def round_design(
+    system: MountSystem, initial: MountSystem, steps: Mapping[str, Any] | None = None
+) -> MountSystem:
+    """``system`` with every value that differs from ``initial`` put on a grid.
+
+    ``steps``: ``position`` (m) and ``orientation`` (deg) steps; ``stiffness`` as
+    ``("absolute", N/m)`` or ``("relative", fraction)`` (changes in whole steps of the
+    initial rate, e.g. 0.01: +3 %, -1 %). Unchanged values stay exactly as given, so fixed
+    coordinates stay fixed. Missing keys take :data:`DEFAULT_ROUNDING`.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> v6 = load_problem("v6_diesel")
+    >>> moved = v6.with_design(positions=v6.positions + 0.0012345)
+    >>> round_design(moved, v6, {"position": 0.0005}).positions[0].tolist()
+    [-0.2235, -0.3075, -0.1975]
+    """
+    grid = {**DEFAULT_ROUNDING, **(steps or {})}
+    kind, k_step = grid["stiffness"]
+    positions, rates, angles = system.positions, system.rates, system.orientations
+    p0, r0, a0 = initial.positions, initial.rates, initial.orientations
+    new_p = np.where(positions != p0, np.vectorize(_on_grid)(positions, grid["position"]), p0)
+    new_a = np.where(angles != a0, np.vectorize(_on_grid)(angles, grid["orientation"]), a0)
+    if kind == "relative":
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(r0 > 0, rates / np.where(r0 > 0, r0, 1.0), 1.0)
+        stepped = np.vectorize(_on_grid)(ratio - 1.0, k_step) + 1.0
+        on_grid = np.where(r0 > 0, r0 * stepped, rates)
+    else:
+        on_grid = np.vectorize(_on_grid)(rates, k_step)
+    new_r = np.where(rates != r0, on_grid, r0)
+    return system.with_design(positions=new_p, rates=new_r, orientations=new_a)

@@ -33,10 +33,12 @@ class CheckedDesign:
     E: np.ndarray
     response_settings: Any = None  # the problem's forced-response grid, if it has one
     _responses: dict[Any, Any] = field(default_factory=dict, repr=False)
+    #: the design itself where it is not exactly ``space.system_at(E)`` (a rounded design)
+    given_system: MountSystem | None = None
 
     @cached_property
     def system(self) -> MountSystem:
-        return self.space.system_at(self.E)
+        return self.given_system if self.given_system is not None else self.space.system_at(self.E)
 
     @cached_property
     def modes(self) -> Modes:

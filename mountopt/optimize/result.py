@@ -128,6 +128,41 @@ class ResponseSummary:
 
 
 @dataclass(frozen=True, eq=False)
+class RoundedDesign:
+    """A redesign put on a manufacturing grid, and its independent check.
+
+    Attributes
+    ----------
+    steps : dict
+        The grid (see :func:`mountopt.model.design.round_design`).
+    system : MountSystem
+        The rounded design.
+    frequencies_hz : ndarray
+        Its natural frequencies (scipy ``eigh``).
+    violations : tuple of str
+        Every criterion of the problem (the band clearance included) it fails; empty if it
+        meets them all.
+    """
+
+    steps: dict[str, Any]
+    system: MountSystem = field(repr=False)
+    frequencies_hz: np.ndarray
+    violations: tuple[str, ...]
+
+    @property
+    def ok(self) -> bool:
+        return not self.violations
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "steps": {k: list(v) if isinstance(v, tuple) else v for k, v in self.steps.items()},
+            "frequencies_hz": [float(f) for f in self.frequencies_hz],
+            "ok": self.ok,
+            "violations": list(self.violations),
+        }
+
+
+@dataclass(frozen=True, eq=False)
 class OptimizationResult:
     """A redesign, the problem it answers, and how it was found.
 
@@ -316,6 +351,34 @@ class OptimizationResult:
             index=pd.Index(range(1, 7), name="mode"),
         )
 
+    def rounded(self, steps: dict[str, Any] | None = None) -> RoundedDesign:
+        """The final design on a grid (default 0.01 mm, 1 N/m, 0.001 deg), checked again.
+
+        Every criterion of the problem (the band clearance included) is checked on the
+        rounded design with numpy, so a grid too coarse for the design shows.
+
+        Examples
+        --------
+        >>> from mountopt import load_problem
+        >>> from mountopt.optimize import optimize
+        >>> r = optimize(load_problem("v6_diesel"), (9, 13.5), variant="clear-band", starts=2)
+        >>> r.rounded({"position": 0.001}).ok  # to 1 mm: 8.999 Hz falls into the band
+        False
+        """
+        from mountopt.model.design import DEFAULT_ROUNDING, round_design
+        from mountopt.optimize.check import CheckedDesign
+
+        grid = {**DEFAULT_ROUNDING, **(steps or {})}
+        system = round_design(self.final, self.initial, grid)
+        try:
+            E = self.space.changes_of(system)
+        except Exception:  # a grid that breaks a linked factor: the criteria see the nearest
+            E = self.E
+        design = CheckedDesign(self.space, E, None, given_system=system)
+        values = self.problem.parameter_values()
+        bad = [m for c in self.problem.criteria if (m := c.check(design, values))]
+        return RoundedDesign(grid, system, design.frequencies_hz, tuple(bad))
+
     def _repr_html_(self) -> str:
         """Jupyter shows the status, the frequencies and the changes as tables."""
         import html
@@ -391,19 +454,42 @@ class OptimizationResult:
         write_text_atomic(path, buf.getvalue(), overwrite=overwrite)
         return path
 
-    def save(self, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
-        """Write the final design as a problem file (same schema: analyse or optimise it again)."""
+    def save(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        overwrite: bool = False,
+        rounded: RoundedDesign | None = None,
+    ) -> Path:
+        """Write the final design as a problem file (same schema: analyse or optimise it again).
+
+        With ``rounded`` (from :meth:`rounded`) the rounded design is written, with its own
+        checked frequencies in the header.
+        """
         from mountopt.io.problem_file import save_problem
 
         band = self.problem.band
         what = self.problem.variant + (f", band {band[0]:g}-{band[1]:g} Hz" if band else "")
+        system, f = (self.final, self.frequencies_hz)
+        note = ""
+        if rounded is not None:
+            system, f = rounded.system, rounded.frequencies_hz
+            note = f"\nrounded to {rounding_label(rounded.steps)}, checked again"
         header = (
             f"Redesign of {self.initial.name} by mountopt ({what}): {self.status}\n"
             "frequencies (Hz): "
-            + ", ".join(f"{f:.3f}" for f in self.frequencies_hz)
+            + ", ".join(f"{x:.3f}" for x in f)
             + f"\nF = {self.F:.6g}, S = {self.S:.6g}"
+            + note
         )
-        return save_problem(self.final, path, overwrite=overwrite, header=header)
+        return save_problem(system, path, overwrite=overwrite, header=header)
+
+
+def rounding_label(steps: dict[str, Any]) -> str:
+    """``0.01 mm, 1 N/m, 0.001 deg`` for a rounding grid."""
+    kind, k = steps["stiffness"]
+    rate = f"{100 * k:g} % of each rate" if kind == "relative" else f"{k:g} N/m"
+    return f"{1000 * steps['position']:g} mm, {rate}, {steps['orientation']:g} deg"
 
 
 #: Sweep/benchmark columns of the largest change per group (m, fraction, deg).
