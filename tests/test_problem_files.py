@@ -23,6 +23,7 @@ def test_round_trip_shipped(name, tmp_path):
 finite = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
 
 
+@pytest.mark.filterwarnings("ignore::mountopt.errors.PlausibilityWarning")  # random designs
 @settings(max_examples=40, deadline=None)
 @given(
     pos=st.lists(st.tuples(finite, finite, finite), min_size=4, max_size=4),

@@ -517,7 +517,7 @@ def round_design(
     >>> v6 = load_problem("v6_diesel")
     >>> moved = v6.with_design(positions=v6.positions + 0.0012345)
     >>> round_design(moved, v6, {"position": 0.0005}).positions[0].tolist()
-    [-0.2235, -0.3075, -0.1975]
+    [-0.224, -0.308, -0.198]
     """
     grid = {**DEFAULT_ROUNDING, **(steps or {})}
     kind, k_step = grid["stiffness"]

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mountopt.model.eigen import eigenvalues, hz
+from mountopt.model.eigen import hz, whiten, whitening
 from mountopt.model.system import DOF_LABELS, MountSystem
 
 __all__ = ["HIGH_HZ", "LOW_HZ", "MAX_POSITION_M", "MAX_SAG_M", "plausibility_notes"]
@@ -43,8 +43,9 @@ def plausibility_notes(system: MountSystem) -> list[str]:
     []
     """
     notes = []
-    with np.errstate(all="ignore"):
-        f = np.asarray(hz(eigenvalues(system.stiffness_matrix(), system.mass_matrix())))
+    with np.errstate(all="ignore"):  # numpy only: loading a file must not import scipy
+        a = whiten(system.stiffness_matrix(), whitening(system.mass_matrix()))
+        f = np.asarray(hz(np.linalg.eigvalsh(a))) if np.all(np.isfinite(a)) else np.array([np.nan])
     if np.all(np.isfinite(f)):
         low, high = f[f < LOW_HZ], f[f > HIGH_HZ]
         if low.size:
