@@ -8,12 +8,14 @@ inspect what was drawn.
 from mountopt.plotting.energy import plot_energy
 from mountopt.plotting.mode_shapes import animate_mode, body_box, plot_mode, save_animation
 from mountopt.plotting.pareto import plot_pareto
+from mountopt.plotting.report import build_report
 from mountopt.plotting.response import plot_response, plot_time_history
 from mountopt.plotting.spectrum import plot_spectrum
 
 __all__ = [
     "animate_mode",
     "body_box",
+    "build_report",
     "plot_energy",
     "plot_mode",
     "plot_pareto",

@@ -1,0 +1,56 @@
+"""``mountopt report PROBLEM --out report.html``: one self-contained HTML page of a design."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "report",
+        help="one self-contained HTML page: data, modes, forces, deflection, Monte Carlo, ...",
+        description="A design review page (inline images, no network): the problem data, "
+        "modes and energy decoupling, mount forces, static deflection, roll axes, a Monte "
+        "Carlo of the rates, the forced response when the problem has excitations, and a "
+        "comparison with --compare.",
+    )
+    p.add_argument("problem", help="problem file path, or a shipped problem's name")
+    p.add_argument("--compare", metavar="NEW.toml", help="a redesign to compare with")
+    p.add_argument(
+        "--band", nargs=2, type=float, metavar=("LO", "HI"), help="undesirable band (Hz)"
+    )
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=2000,
+        help="Monte Carlo samples (rates +-15 %%, uniform; 0: none; default 2000)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
+    p.add_argument("--out", required=True, metavar="REPORT.html", help="the page to write")
+    p.add_argument("--force", action="store_true", help="overwrite REPORT.html")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mountopt.errors import DesignError, check_count, check_seed
+    from mountopt.io.atomic import check_writable, write_text_atomic
+    from mountopt.io.problem_file import load_problem
+    from mountopt.model.validate import check_band
+    from mountopt.plotting.report import build_report
+
+    if not args.out.lower().endswith((".html", ".htm")):
+        raise DesignError(f"{args.out}: a report is an .html file")
+    band = None if args.band is None else check_band(args.band)
+    if args.samples:
+        check_count("samples", args.samples, 10_000_000, "a report needs far fewer")
+    check_seed(args.seed)
+    check_writable(args.out, overwrite=args.force)
+    system = load_problem(args.problem)
+    compare = load_problem(args.compare) if args.compare else None
+    page = build_report(system, compare=compare, band=band, samples=args.samples, seed=args.seed)
+    write_text_atomic(args.out, page, overwrite=args.force)
+    print(f"wrote {args.out} ({len(page) // 1024} KiB)", file=sys.stderr)
+    return 0

@@ -1,0 +1,252 @@
+"""One self-contained HTML page about a design (and, optionally, its redesign).
+
+Everything an NVH engineer puts in a design review: the problem data, modes and energy
+decoupling, mount forces per mode, static deflection, roll axes, a Monte Carlo of the rates,
+the forced response when the problem has excitations, plausibility notes, and a side by side
+comparison with a second design. Images are inline PNG (base64), styles inline, no scripts
+and no network: the page opens anywhere and can be mailed.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from collections.abc import Sequence
+from datetime import UTC, datetime
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["build_report"]
+
+_CSS = """
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 70em; color: #222; }
+h1 { border-bottom: 2px solid #446; } h2 { color: #335; margin-top: 1.6em; }
+table { border-collapse: collapse; margin: 0.6em 0; font-size: 0.9em; }
+th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: right; }
+th { background: #eef; } .note { background: #fff4d6; padding: 0.4em 0.8em; }
+.ok { color: #070; } .bad { color: #b00; } img { max-width: 100%; }
+.meta { color: #666; font-size: 0.85em; }
+"""
+
+
+def _png(fig: Any) -> str:
+    """A matplotlib figure as an inline ``<img>`` (and closed)."""
+    from mountopt.plotting.style import pyplot
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    pyplot().close(fig)
+    data = base64.b64encode(buf.getvalue()).decode("ascii")
+    return f'<img alt="plot" src="data:image/png;base64,{data}">'
+
+
+def _table(df: pd.DataFrame, digits: int = 3, index: bool = True) -> str:
+    return df.to_html(index=index, float_format=lambda v: f"{v:.{digits}f}", border=0, escape=True)
+
+
+def _mounts_table(system: Any) -> pd.DataFrame:
+    rows = []
+    for m in system.mounts:
+        rows.append(
+            {
+                "mount": m.name,
+                "x (mm)": 1e3 * m.position[0],
+                "y (mm)": 1e3 * m.position[1],
+                "z (mm)": 1e3 * m.position[2],
+                "k compression (N/mm)": m.stiffness[0] / 1e3,
+                "k lateral (N/mm)": m.stiffness[1] / 1e3,
+                "k fore/aft (N/mm)": m.stiffness[2] / 1e3,
+                "theta_x (deg)": m.orientation[0],
+                "theta_y (deg)": m.orientation[1],
+                "theta_z (deg)": m.orientation[2],
+                "loss factor": max(m.loss_factor) if any(m.loss_factor) else 0.0,
+            }
+        )
+    return pd.DataFrame(rows).set_index("mount")
+
+
+def _design_sections(system: Any, band: Sequence[float] | None, samples: int, seed: int) -> list:
+    from mountopt.analysis.modal import analyze
+    from mountopt.analysis.montecarlo import monte_carlo
+    from mountopt.model.plausibility import plausibility_notes
+    from mountopt.plotting.energy import plot_energy
+    from mountopt.plotting.style import pyplot
+
+    out = []
+    body = system.body
+    out.append("<h2>Problem data</h2>")
+    out.append(
+        f"<p>mass {body.mass:g} kg; C.G. {tuple(round(c, 4) for c in body.cg)} m; gravity "
+        f"{tuple(body.gravity)} m/s<sup>2</sup></p>"
+    )
+    inertia = pd.DataFrame(np.asarray(body.inertia), index=["x", "y", "z"], columns=["x", "y", "z"])
+    out.append("<p>Inertia about the C.G. (kg m<sup>2</sup>):</p>" + _table(inertia, 3))
+    out.append("<p>Mounts:</p>" + _table(_mounts_table(system), 2))
+    notes = plausibility_notes(system)
+    for n in notes:
+        out.append(f'<p class="note">plausibility: {html.escape(n)}</p>')
+
+    a = analyze(system)
+    dom = a.dominant_dof
+    freq = pd.DataFrame(
+        {
+            "frequency (Hz)": a.frequencies_hz,
+            "dominant DOF": dom["name"],
+            "energy share (%)": dom["energy_share_pct"],
+        }
+    )
+    out.append("<h2>Modes and energy decoupling</h2>" + _table(freq, 2))
+    if band is not None:
+        lo, hi = band
+        f = a.frequencies_hz.to_numpy()
+        inside = f[(f > lo) & (f < hi)]
+        cls, text = (
+            (
+                "bad",
+                f"{inside.size} in the band {lo:g}-{hi:g} Hz: "
+                + ", ".join(f"{v:.2f}" for v in inside),
+            )
+            if inside.size
+            else ("ok", f"none in the band {lo:g}-{hi:g} Hz")
+        )
+        out.append(f'<p class="{cls}">Natural frequencies: {html.escape(text)}</p>')
+    fig, ax = pyplot().subplots(figsize=(6.5, 3.6))
+    plot_energy(a, ax)
+    out.append(_png(fig))
+    out.append(
+        "<p>Kinetic energy distribution (% of each mode's energy):</p>"
+        + _table(a.energy_distribution, 1)
+    )
+    out.append(
+        "<h2>Mount forces per mode</h2><p>Local axes, normalised: the largest magnitude is 1.</p>"
+        + _table(a.mount_forces, 3)
+    )
+    st = a.static
+    cg = st.cg_displacement
+    defl = st.mounts.filter(like="deflection_") * 1e3
+    defl.columns = [
+        c.removeprefix("deflection_").removesuffix("_m") + " (mm)" for c in defl.columns
+    ]
+    force = st.mounts.filter(like="force_")
+    force.columns = [c.removeprefix("force_").removesuffix("_N") + " (N)" for c in force.columns]
+    out.append(
+        "<h2>Static deflection under gravity</h2><p>C.G. translation (mm): "
+        + ", ".join(f"{d} {1e3 * cg[d]:+.3f}" for d in ("x", "y", "z"))
+        + "; rotation (mrad): "
+        + ", ".join(f"{d} {1e3 * cg[d]:+.3f}" for d in ("rx", "ry", "rz"))
+        + "</p>"
+        + _table(pd.concat([defl, force], axis=1), 2)
+    )
+    if body.crank_axis is not None:
+        from mountopt.analysis.roll_axis import roll_axes
+
+        ra = roll_axes(system)
+        out.append(
+            "<h2>Roll axes</h2><p>"
+            f"elastic roll axis {ra.elastic_to_tra_deg:.2f} deg from the torque roll axis; "
+            f"the roll mode (mode {ra.roll_mode}) {ra.roll_mode_to_tra_deg:.2f} deg from it.</p>"
+        )
+    if samples:
+        mc = monte_carlo(system, samples=samples, seed=seed, band=band)
+        tol = mc.tolerances
+        out.append(
+            f"<h2>Monte Carlo</h2><p>{mc.samples} samples, every rate "
+            f"{tol.distribution} within +-{100 * tol.stiffness:g} % (seed {seed}).</p>"
+            + _table(mc.summary, 3)
+        )
+        if band is not None:
+            out.append(
+                f"<p>Probability that some frequency lies in {band[0]:g}-{band[1]:g} Hz: "
+                f"{100 * mc.any_in_band_probability:.2f} %</p>"
+            )
+    return out
+
+
+def _response_sections(designs: list[Any], labels: list[str]) -> list:
+    from mountopt.analysis.response import frequency_response
+    from mountopt.plotting.response import plot_response
+    from mountopt.plotting.style import pyplot
+
+    if not designs[0].excitations or designs[0].operating is None:
+        return []
+    out = ["<h2>Forced response</h2>"]
+    responses = [frequency_response(s, points=1001) for s in designs]
+    fig, ax = pyplot().subplots(figsize=(7, 3.8))
+    plot_response(responses, labels=labels, ax=ax)
+    out.append(_png(fig))
+    rows = []
+    for r, name in zip(responses, labels, strict=True):
+        k = int(np.argmax(r.rss_mount_force_n))
+        rows.append(
+            {
+                "design": name,
+                "peak RSS mount force (N)": float(r.rss_mount_force_n[k]),
+                "at": f"{r.values[k]:.4g} {'rpm' if r.axis == 'rpm' else 'Hz'}",
+                "peak resultant support force (N)": float(np.max(r.total_force_n)),
+            }
+        )
+    out.append(
+        "<p>Over the operating range, 1001 points:</p>"
+        + _table(pd.DataFrame(rows).set_index("design"), 3)
+    )
+    return out
+
+
+def build_report(
+    system: Any,
+    *,
+    compare: Any = None,
+    band: Sequence[float] | None = None,
+    samples: int = 2000,
+    seed: int = 0,
+    labels: Sequence[str] = ("original", "redesign"),
+) -> str:
+    """The HTML page (a string) about ``system`` and, with ``compare``, its redesign.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> page = build_report(load_problem("v6_diesel"), band=(9, 13.5), samples=200)
+    >>> page.startswith("<!DOCTYPE html>") and "Modes and energy decoupling" in page
+    True
+    """
+    from mountopt import __version__
+    from mountopt.analysis.modal import natural_frequencies
+    from mountopt.plotting.spectrum import plot_spectrum
+
+    designs = [system] + ([compare] if compare is not None else [])
+    names = list(labels[: len(designs)])
+    title = html.escape(system.title or system.name)
+    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>mountopt report: {title}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{title}</h1>",
+        f'<p class="meta">{html.escape(system.name)}'
+        + (f" &middot; source: {html.escape(system.source)}" if system.source else "")
+        + f" &middot; mountopt {__version__} &middot; {stamp}</p>",
+    ]
+    if band is not None:
+        fig = plot_spectrum(system, band, compare, labels=tuple(names))
+        parts.append("<h2>Natural frequencies against the band</h2>" + _png(fig))
+    if compare is not None:
+        f0, f1 = natural_frequencies(system), natural_frequencies(compare)
+        side = pd.DataFrame(
+            {f"{names[0]} (Hz)": f0, f"{names[1]} (Hz)": f1, "change (Hz)": f1 - f0},
+            index=pd.Index(range(1, 7), name="mode"),
+        )
+        parts.append("<h2>Before and after</h2>" + _table(side, 3))
+        parts.append("<p>Mount changes (redesign minus original):</p>")
+        diff = _mounts_table(compare) - _mounts_table(system).reindex(_mounts_table(compare).index)
+        parts.append(_table(diff, 2))
+    parts += _response_sections(designs, names)
+    for design, name in zip(designs, names, strict=True):
+        if compare is not None:
+            parts.append(f"<h1>{html.escape(name)}: {html.escape(design.name)}</h1>")
+        parts += _design_sections(design, band, samples, seed)
+    parts.append("</body></html>")
+    return "\n".join(parts)
