@@ -1,0 +1,100 @@
+"""``mountopt new --mounts TABLE.csv --mass M --inertia ... --out NEW.toml``: a problem file
+from a mount table (CSV or Excel, units in the header) and the body's mass properties."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "new",
+        help="a problem file from a mount table (CSV/Excel) and the body's mass properties",
+        description="Write a problem file from a mount table: one row per mount, columns name, "
+        "x, y, z, compression, lateral, fore_aft, theta_x, theta_y, theta_z, loss_factor, "
+        "units in brackets (e.g. 'x [mm]', 'compression [N/mm]'). The body comes from "
+        "--body (another problem file) or from --mass and --inertia.",
+    )
+    p.add_argument("--mounts", required=True, metavar="TABLE", help=".csv or .xlsx mount table")
+    p.add_argument("--body", metavar="PROBLEM", help="take the body from this problem file")
+    p.add_argument("--mass", metavar="M", help="body mass (kg, or with a unit: 276.7kg)")
+    p.add_argument(
+        "--inertia",
+        nargs="+",
+        metavar="I",
+        help="Jxx Jyy Jzz [Jxy Jxz Jyz]: the inertia tensor about the C.G. as M holds it (kg m^2, "
+        "or with a unit: 15.8e6kg*mm^2)",
+    )
+    p.add_argument("--cg", nargs=3, metavar=("X", "Y", "Z"), help="C.G. (m, or 12mm ...)")
+    p.add_argument("--name", help="the problem's name (default: the output's file name)")
+    p.add_argument("--title", default="", help="a title")
+    p.add_argument("--out", required=True, metavar="NEW.toml", help="the problem file to write")
+    p.add_argument("--force", action="store_true", help="overwrite NEW.toml")
+    p.set_defaults(run=run)
+
+
+def _body(args: argparse.Namespace):
+    from mountopt.errors import DesignError
+    from mountopt.io.problem_file import load_problem
+    from mountopt.io.units import parse_quantity
+    from mountopt.model.system import Body
+
+    if args.body:
+        if args.mass or args.inertia or args.cg:
+            raise DesignError("give --body, or --mass and --inertia (and --cg), not both")
+        return load_problem(args.body).body
+    if not (args.mass and args.inertia):
+        raise DesignError("the body is needed: --body PROBLEM, or --mass M and --inertia ...")
+    if len(args.inertia) not in (3, 6):
+        raise DesignError(
+            "--inertia takes Jxx Jyy Jzz or Jxx Jyy Jzz Jxy Jxz Jyz, "
+            f"got {len(args.inertia)} values"
+        )
+    mass = parse_quantity(args.mass, "mass", "--mass")
+    i = [parse_quantity(v, "inertia", "--inertia") for v in args.inertia] + [0.0] * (
+        6 - len(args.inertia)
+    )
+    inertia = [[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]]
+    cg = [parse_quantity(v, "length", "--cg") for v in args.cg] if args.cg else [0.0] * 3
+    try:
+        return Body(mass=mass, inertia=inertia, cg=cg)
+    except ValueError as exc:  # InvalidSystemError: a key and a message
+        raise DesignError(f"body: {exc}") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from mountopt.analysis.modal import natural_frequencies
+    from mountopt.errors import DesignError, InvalidSystemError
+    from mountopt.io.atomic import check_writable
+    from mountopt.io.mount_table import read_mount_table
+    from mountopt.io.problem_file import save_problem, warn_implausible
+    from mountopt.model.restraint import check_conditioning, check_restrained
+    from mountopt.model.system import MountSystem
+
+    check_writable(args.out, overwrite=args.force)
+    body = _body(args)
+    mounts, units = read_mount_table(args.mounts)
+    name = args.name or Path(args.out).stem
+    try:
+        system = MountSystem(
+            body=body,
+            mounts=mounts,
+            name=name,
+            title=args.title,
+            source=f"mount table {Path(args.mounts).name}",
+            units=tuple(units.items()),
+        )
+        check_restrained(system)
+        check_conditioning(system)
+    except InvalidSystemError as exc:
+        raise DesignError(f"{args.mounts}: {exc}") from None
+    warn_implausible(system, args.out)
+    save_problem(system, args.out, overwrite=args.force, header=f"from {args.mounts}")
+    f = ", ".join(f"{v:.2f}" for v in natural_frequencies(system))
+    print(f"wrote {args.out}: {len(mounts)} mounts, natural frequencies {f} Hz", file=sys.stderr)
+    return 0

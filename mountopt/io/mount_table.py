@@ -1,0 +1,160 @@
+"""Mount tables from CSV or Excel, as supplier sheets and CAD exports give them.
+
+One row per mount; columns by name, in any order, with the unit in brackets::
+
+    name, x [mm], y [mm], z [mm], compression [N/mm], lateral [N/mm], fore_aft [N/mm], theta_y [deg]
+    1,    -225,   -309,   -199,   223.667,            44.733,         44.733,          -45
+
+Required: ``x``, ``y``, ``z`` and the three rates (``compression``, ``lateral``,
+``fore_aft``; also ``kc``, ``kl``, ``kf``). Optional: ``name``, ``theta_x``, ``theta_y``,
+``theta_z`` (default 0) and ``loss_factor``. A column without a unit is SI (m, N/m) or
+degrees. Units are read with pint, like a problem file's ``[units]``; where every column of a
+kind has the same unit, a problem file written from the table keeps it.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+from mountopt.errors import (
+    InvalidSystemError,
+    MissingDependencyError,
+    ProblemFileError,
+    did_you_mean,
+)
+from mountopt.io.units import UNIT_KEYS, _to_internal
+from mountopt.model.system import Mount
+
+__all__ = ["COLUMNS", "read_mount_table"]
+
+#: Column -> (unit kind, index in its vector); ``None`` for columns without a unit.
+COLUMNS: dict[str, tuple[str, int] | None] = {
+    "name": None,
+    "x": ("length", 0),
+    "y": ("length", 1),
+    "z": ("length", 2),
+    "compression": ("stiffness", 0),
+    "lateral": ("stiffness", 1),
+    "fore_aft": ("stiffness", 2),
+    "theta_x": ("angle", 0),
+    "theta_y": ("angle", 1),
+    "theta_z": ("angle", 2),
+    "loss_factor": None,
+}
+_ALIASES = {"kc": "compression", "kl": "lateral", "kf": "fore_aft", "fore/aft": "fore_aft"}
+_REQUIRED = ("x", "y", "z", "compression", "lateral", "fore_aft")
+_HEADER = re.compile(r"^\s*(?P<name>[^\[\]()]+?)\s*(?:[\[(]\s*(?P<unit>[^\[\]()]*?)\s*[\])])?\s*$")
+
+
+def _frame(path: Path) -> Any:
+    import pandas as pd
+
+    suffix = path.suffix.lower()
+    try:
+        if suffix in (".xlsx", ".xlsm"):
+            try:
+                import openpyxl  # noqa: F401
+            except ImportError:
+                raise MissingDependencyError(
+                    f'{path}: Excel tables need openpyxl: pip install "mountopt[excel]"'
+                ) from None
+            return pd.read_excel(path, sheet_name=0, dtype=object, engine="openpyxl")
+        if suffix in (".csv", ".txt"):
+            return pd.read_csv(path, dtype=object, skipinitialspace=True, comment="#")
+    except (MissingDependencyError, OSError):
+        raise
+    except Exception as exc:  # pandas and openpyxl raise many kinds for a damaged file
+        what = " ".join(str(exc).split())[:200]
+        raise ProblemFileError(path, "", f"not a readable table ({what})") from None
+    raise ProblemFileError(path, "", f"a mount table is .csv or .xlsx, not {suffix or 'no suffix'}")
+
+
+def read_mount_table(path: str | os.PathLike[str]) -> tuple[tuple[Mount, ...], dict[str, str]]:
+    """The mounts of a CSV or Excel table, and the units it used (per kind, where uniform).
+
+    Raises :class:`~mountopt.errors.ProblemFileError` naming the file, the row and the
+    column of what is wrong.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "mounts.csv"
+    >>> _ = p.write_text("name,x [mm],y [mm],z [mm],kc [N/mm],kl [N/mm],kf [N/mm]\\n"
+    ...                  "A,100,0,-50,200,50,50\\n")
+    >>> mounts, units = read_mount_table(p)
+    >>> mounts[0].position, mounts[0].stiffness, units
+    ((0.1, 0.0, -0.05), (200000.0, 50000.0, 50000.0), {'length': 'mm', 'stiffness': 'N/mm'})
+    """
+    path = Path(path)
+    frame = _frame(path)
+    columns: dict[str, tuple[str, float]] = {}  # our name -> (header as written, factor)
+    units: dict[str, set[str]] = {}
+    for header in frame.columns:
+        m = _HEADER.match(str(header))
+        raw = (m.group("name") if m else str(header)).strip().lower().replace(" ", "_")
+        name = _ALIASES.get(raw, raw)
+        if name not in COLUMNS:
+            raise ProblemFileError(
+                path, str(header), "unknown column" + did_you_mean(name, [*COLUMNS, *_ALIASES])
+            )
+        if name in columns:
+            raise ProblemFileError(path, str(header), f"a second column for {name}")
+        unit = (m.group("unit") or "").strip() if m else ""
+        kind = COLUMNS[name]
+        factor = 1.0
+        if kind is not None and unit:
+            try:
+                factor = _to_internal(unit, kind[0])
+            except ValueError as exc:
+                raise ProblemFileError(path, str(header), str(exc)) from None
+            units.setdefault(kind[0], set()).add(unit)
+        elif kind is None and unit:
+            raise ProblemFileError(path, str(header), f"{name} takes no unit, got {unit!r}")
+        elif kind is not None:  # no unit: SI (or degrees)
+            units.setdefault(kind[0], set()).add(UNIT_KEYS[kind[0]][0])
+        columns[name] = (str(header), factor)
+    missing = [c for c in _REQUIRED if c not in columns]
+    if missing:
+        raise ProblemFileError(path, "", f"missing columns {', '.join(missing)}")
+    if frame.empty:
+        raise ProblemFileError(path, "", "no rows: one row per mount")
+    mounts = []
+    for i, row in enumerate(frame.to_dict("records")):
+        line = i + 2  # the header is row 1, in a spreadsheet and in a CSV
+        values: dict[str, Any] = {}
+        for name, (header, factor) in columns.items():
+            cell = row[header]
+            if name == "name":
+                values[name] = str(cell).strip() if cell == cell and cell is not None else ""
+                continue
+            try:
+                number = float(cell)
+            except (TypeError, ValueError):
+                raise ProblemFileError(
+                    path, header, f"expected a number, got {cell!r}", line
+                ) from None
+            if number != number:  # an empty cell
+                if name in _REQUIRED:
+                    raise ProblemFileError(path, header, "empty cell", line)
+                continue
+            values[name] = number * factor
+        fields: dict[str, Any] = {
+            "name": values.get("name") or str(i + 1),
+            "position": [values["x"], values["y"], values["z"]],
+            "stiffness": [values["compression"], values["lateral"], values["fore_aft"]],
+            "orientation": [values.get(f"theta_{a}", 0.0) for a in "xyz"],
+        }
+        if "loss_factor" in values:
+            fields["loss_factor"] = values["loss_factor"]
+        try:
+            mounts.append(Mount(**fields))
+        except InvalidSystemError as exc:
+            key = exc.key.removeprefix("mount").lstrip(".") or "row"
+            raise ProblemFileError(path, key, exc.message, line) from None
+    uniform = {k: next(iter(v)) for k, v in units.items() if len(v) == 1}
+    # SI kinds need no [units] entry
+    uniform = {k: u for k, u in uniform.items() if u != UNIT_KEYS[k][0]}
+    return tuple(mounts), uniform
