@@ -23,6 +23,21 @@ def rotation(axis: int, deg: float) -> np.ndarray:
     ][axis]
 
 
+def axes_rotation(compression, lateral=None) -> np.ndarray:
+    """Columns compression, lateral, fore/aft from the given directions.
+
+    Without a lateral axis, theta_X = 0: the lateral axis is horizontal, ``e_z x c``
+    normalised (``+Y`` for a vertical compression axis).
+    """
+    c = np.asarray(compression, float) / np.linalg.norm(compression)
+    if lateral is None:
+        lat = np.array([-c[1], c[0], 0.0]) if np.hypot(c[0], c[1]) > 1e-12 else np.eye(3)[1]
+    else:
+        lat = np.asarray(lateral, float) - (np.asarray(lateral, float) @ c) * c
+    lat /= np.linalg.norm(lat)
+    return np.column_stack([c, lat, np.cross(c, lat)])
+
+
 def hand_matrices(data: dict) -> tuple[np.ndarray, np.ndarray]:
     """``(K, M)`` of a parsed problem file (SI), assembled mount by mount."""
     body = data["body"]
@@ -33,8 +48,11 @@ def hand_matrices(data: dict) -> tuple[np.ndarray, np.ndarray]:
     M[3:, 3:] = np.diag(J) if J.ndim == 1 else J
     K = np.zeros((6, 6))
     for mount in data["mounts"]:
-        ax, ay, az = mount.get("orientation", [0.0, 0.0, 0.0])
-        R = rotation(2, az) @ rotation(1, ay) @ rotation(0, ax)
+        if "compression_axis" in mount:
+            R = axes_rotation(mount["compression_axis"], mount.get("lateral_axis"))
+        else:
+            ax, ay, az = mount.get("orientation", [0.0, 0.0, 0.0])
+            R = rotation(2, az) @ rotation(1, ay) @ rotation(0, ax)
         rx, ry, rz = np.asarray(mount["position"], float) - cg
         skew = np.array([[0.0, -rz, ry], [rz, 0.0, -rx], [-ry, rx, 0.0]])
         T = np.hstack([np.eye(3), -skew])
