@@ -13,7 +13,7 @@ from mountopt.analysis.static import StaticDeflection, static_deflection
 from mountopt.model import eigen
 from mountopt.model.assembly import mount_deflections
 from mountopt.model.restraint import check_conditioning, check_finite, check_restrained
-from mountopt.model.system import DOF_LABELS, DOF_NAMES, MOUNT_AXES, MountSystem
+from mountopt.model.system import DOF_LABELS, MOUNT_AXES, MountSystem
 
 __all__ = [
     "ModalAnalysis",
@@ -162,7 +162,7 @@ class ModalAnalysis:
             {
                 "frequency_hz": self.frequencies_hz,
                 "dof": dof,
-                "name": [DOF_NAMES[d] for d in dof],
+                "name": [self.system.dof_names[d] for d in dof],
                 "energy_share_pct": e.max(axis=0),
             }
         )

@@ -37,7 +37,17 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     from mountopt import __version__
-    from mountopt.cli import analyze, bench, optimize, plot, problems, response, sweep
+    from mountopt.cli import (
+        analyze,
+        bench,
+        new,
+        optimize,
+        plot,
+        problems,
+        report,
+        response,
+        sweep,
+    )
 
     parser = _Parser(
         prog="mountopt",
@@ -47,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(
         dest="command", metavar="COMMAND", required=True, parser_class=_Parser
     )
-    for module in (analyze, response, optimize, sweep, plot, problems, bench):
+    for module in (analyze, response, optimize, sweep, plot, report, new, problems, bench):
         module.add_parser(sub)
     return parser
 

@@ -9,7 +9,7 @@ from typing import Any
 from mountopt.criteria.assignment import assignment_matrix, start_assignment, symbolic_shares
 from mountopt.criteria.robust import stiffness_tolerance
 from mountopt.errors import DesignError
-from mountopt.model.system import DOF_LABELS, DOF_NAMES
+from mountopt.model.system import DOF_LABELS
 from mountopt.optimize.check import CheckedDesign
 from mountopt.optimize.criterion import Criterion, Row, row
 from mountopt.optimize.parameters import NLPParameter, ParameterValues
@@ -73,7 +73,7 @@ class MinEnergyShare(Criterion):
         return [
             row(
                 "energy share (%)",
-                f"mode {k + 1}: {DOF_NAMES[DOF_LABELS[dof[k]]]}, {f[k]:.3f} Hz",
+                f"mode {k + 1}: {design.system.dof_names[DOF_LABELS[dof[k]]]}, {f[k]:.3f} Hz",
                 100 * own[k],
                 f">= {100 * limit:g}",
                 own[k] >= limit - SHARE_ATOL,

@@ -10,7 +10,7 @@ import numpy as np
 
 from mountopt.criteria.assignment import assignment_matrix, start_assignment, symbolic_shares
 from mountopt.errors import DesignError, did_you_mean
-from mountopt.model.system import DOF_LABELS, DOF_NAMES
+from mountopt.model.system import DOF_LABELS
 from mountopt.optimize.check import CheckedDesign
 from mountopt.optimize.criterion import Criterion, Row, row
 from mountopt.optimize.parameters import NLPParameter, ParameterValues
@@ -106,7 +106,7 @@ class FrequencyWindows(Criterion):
                 out.append(
                     row(
                         "frequency window (Hz)",
-                        f"{DOF_NAMES[name]}: no mode dominated by it",
+                        f"{design.system.dof_names[name]}: no mode dominated by it",
                         math.nan,
                         limit,
                         False,
@@ -117,7 +117,7 @@ class FrequencyWindows(Criterion):
             out.append(
                 row(
                     "frequency window (Hz)",
-                    f"{DOF_NAMES[name]}: mode {k + 1}",
+                    f"{design.system.dof_names[name]}: mode {k + 1}",
                     f[k],
                     limit,
                     lo - tol <= f[k] <= hi + tol,
@@ -241,7 +241,8 @@ class ModeOrder(Criterion):
         for lower, higher in self.pairs:
             k_lo = dominated_mode(design, DOF_LABELS.index(lower))
             k_hi = dominated_mode(design, DOF_LABELS.index(higher))
-            item = f"{DOF_NAMES[lower]} below {DOF_NAMES[higher]}"
+            names = design.system.dof_names
+            item = f"{names[lower]} below {names[higher]}"
             if k_lo is None or k_hi is None:
                 missing = lower if k_lo is None else higher
                 out.append(

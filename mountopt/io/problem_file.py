@@ -485,15 +485,15 @@ def load_problem(source: str | os.PathLike[str]) -> MountSystem:
     276.7
     """
     path, text = _read(source)
-    return _noted(system_from_dict(_parse(text, path), path, text), path)
+    return warn_implausible(system_from_dict(_parse(text, path), path, text), path)
 
 
 def loads_problem(text: str, path: object = "<string>") -> MountSystem:
     """Parse problem-file text (see :func:`load_problem`)."""
-    return _noted(system_from_dict(_parse(text, path), path, text), path)
+    return warn_implausible(system_from_dict(_parse(text, path), path, text), path)
 
 
-def _noted(system: MountSystem, path: object) -> MountSystem:
+def warn_implausible(system: MountSystem, path: object) -> MountSystem:
     """Warn (:class:`~mountopt.errors.PlausibilityWarning`) of what looks like wrong units."""
     for note in plausibility_notes(system):
         warnings.warn(f"{path}: {note}", PlausibilityWarning, stacklevel=3)

@@ -391,6 +391,26 @@ class MountSystem:
             raise InvalidSystemError("units", "expected (key, unit string) pairs")
         object.__setattr__(self, "units", tuple(units.items()))
 
+    @property
+    def dof_names(self) -> dict[str, str]:
+        """Readable DOF names; with a crank axis, its rotation is "crank roll" (engine roll).
+
+        The body axis nearest the crank axis names the engine-roll DOF (for a transverse
+        engine, crank along Y, that is ``ry``, not "pitch").
+
+        Examples
+        --------
+        >>> from mountopt import load_problem
+        >>> load_problem("v6_diesel").dof_names["ry"]
+        'crank roll (ry)'
+        """
+        names = dict(DOF_NAMES)
+        axis = self.body.crank_axis
+        if axis is not None:
+            d = "xyz"[int(np.argmax(np.abs(np.asarray(axis, dtype=float))))]
+            names[f"r{d}"] = f"crank roll (r{d})"
+        return names
+
     # --- arrays of the design, one row per mount -------------------------------------
     @property
     def mount_names(self) -> tuple[str, ...]:

@@ -15,7 +15,7 @@ def plot_energy(analysis: Any, ax: Any = None, *, cmap: str = "Blues") -> Any:
     ``analysis`` is a :class:`~mountopt.analysis.modal.ModalAnalysis` or a system.
     """
     from mountopt.analysis.modal import analyze
-    from mountopt.model.system import DOF_NAMES, MountSystem
+    from mountopt.model.system import MountSystem
 
     if isinstance(analysis, MountSystem):
         analysis = analyze(analysis)
@@ -36,7 +36,8 @@ def plot_energy(analysis: Any, ax: Any = None, *, cmap: str = "Blues") -> Any:
                 color="white" if v > 60 else "black",
             )
     ax.set_xticks(range(e.shape[1]), [f"mode {m}\n{f[m]:.2f} Hz" for m in e.columns], fontsize=8)
-    ax.set_yticks(range(e.shape[0]), [DOF_NAMES[d] for d in e.index], fontsize=8)
+    names = analysis.system.dof_names
+    ax.set_yticks(range(e.shape[0]), [names[d] for d in e.index], fontsize=8)
     ax.set_title(f"Kinetic energy distribution (%): {analysis.system.name}", fontsize=10)
     cbar = ax.figure.colorbar(im, ax=ax)
     cbar.set_label("share of the mode's kinetic energy (%)")
