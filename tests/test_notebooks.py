@@ -32,3 +32,10 @@ def test_notebook_runs(path, tmp_path):
         if o.output_type == "error"
     ]
     assert not errors
+    # run where it lives, a notebook leaves nothing for git: its files go to outputs/ (ignored)
+    left = [
+        p for p in tmp_path.rglob("*") if p.is_file() and p.parts[len(tmp_path.parts)] != "outputs"
+    ]
+    assert not left, left
+    ignored = (Path(__file__).resolve().parents[1] / ".gitignore").read_text().split()
+    assert "/notebooks/outputs/" in ignored

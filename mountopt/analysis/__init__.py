@@ -8,6 +8,8 @@ _NAMES = {
     "ModalAnalysis": "mountopt.analysis.modal",
     "analyze": "mountopt.analysis.modal",
     "natural_frequencies": "mountopt.analysis.modal",
+    "modal_assurance": "mountopt.analysis.modal",
+    "matching_mode": "mountopt.analysis.modal",
     "StaticDeflection": "mountopt.analysis.static",
     "static_deflection": "mountopt.analysis.static",
     "frequencies_batch": "mountopt.analysis.batch",

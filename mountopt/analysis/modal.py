@@ -19,6 +19,8 @@ __all__ = [
     "ModalAnalysis",
     "analyze",
     "energy_distribution",
+    "matching_mode",
+    "modal_assurance",
     "mode_labels",
     "natural_frequencies",
     "normalize_modes",
@@ -262,3 +264,37 @@ def analyze(system: MountSystem, *, check: bool = True) -> ModalAnalysis:
         check_conditioning(system)
     lam, u = solve_modes(system.mass_matrix(), system.stiffness_matrix())
     return ModalAnalysis(system, lam, u)
+
+
+def modal_assurance(a: MountSystem | ModalAnalysis, b: MountSystem | ModalAnalysis) -> pd.DataFrame:
+    """The mass-weighted modal assurance criterion between the modes of two designs.
+
+    ``MAC_ij = (u_i^T M u_j)^2 / ((u_i^T M u_i) (u_j^T M u_j))`` with the first design's
+    mass matrix (a redesign changes the mounts, not the body): 1 for the same shape, 0 for
+    orthogonal ones. Rows: modes of ``a``; columns: modes of ``b``. Compare modes by shape,
+    not by number: a redesign can reorder them or change their character.
+
+    Examples
+    --------
+    >>> from mountopt import load_problem
+    >>> v6 = load_problem("v6_diesel")
+    >>> bool(np.allclose(modal_assurance(v6, v6).to_numpy(), np.eye(6)))
+    True
+    """
+    first = a if isinstance(a, ModalAnalysis) else analyze(a)
+    second = b if isinstance(b, ModalAnalysis) else analyze(b)
+    m = first.system.mass_matrix()
+    u, v = first.modes, second.modes
+    cross = (u.T @ m @ v) ** 2
+    norm = np.outer(np.einsum("ij,ik,kj->j", u, m, u), np.einsum("ij,ik,kj->j", v, m, v))
+    labels = mode_labels(u.shape[1])
+    return pd.DataFrame(
+        cross / norm,
+        index=pd.Index(labels, name="mode"),
+        columns=pd.Index(labels, name="matched mode"),
+    )
+
+
+def matching_mode(a: MountSystem | ModalAnalysis, b: MountSystem | ModalAnalysis, mode: int) -> int:
+    """The mode of ``b`` (1-6) whose shape is nearest ``a``'s ``mode`` (largest MAC)."""
+    return int(modal_assurance(a, b).loc[mode].idxmax())

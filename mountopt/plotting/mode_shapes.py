@@ -122,7 +122,7 @@ def _draw(
         c=share,
         cmap=cmap,
         vmin=0,
-        vmax=max(float(share.max()), 1e-9),
+        vmax=100.0,  # one colour scale for every mode and design: plots compare
         edgecolors="k",
         depthshade=False,
         zorder=5,
@@ -174,10 +174,11 @@ def plot_mode(system: Any, mode: int, ax: Any = None, *, cmap: str = "OrRd") -> 
     dom = result.dominant_dof.loc[mode]
     ax.set_title(
         f"{system.name}: mode {mode}, {f:.2f} Hz, {dom['name']} {dom['energy_share_pct']:.0f} %\n"
-        "(displacement exaggerated; mounts coloured by share of mount force)",
+        f"(largest displacement drawn as {100 * DISPLAY_AMPLITUDE:.0f} % of the body's size; "
+        "mounts coloured by share of mount force, 0-100 %)",
         fontsize=9,
     )
-    mappable = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, float(share.max())))
+    mappable = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, 100))
     cbar = ax.figure.colorbar(mappable, ax=ax, shrink=0.6, pad=0.1)
     cbar.set_label("share of the mode's mount force (%)")
     return ax
