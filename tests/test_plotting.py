@@ -157,3 +157,25 @@ def test_without_matplotlib_one_line_error(cli, tmp_path, monkeypatch):
     assert r.err.strip() == 'mountopt: error: plots need matplotlib: pip install "mountopt[plot]"'
     with pytest.raises(ImportError, match="mountopt\\[plot\\]"):
         plot_energy(mountopt.load_problem("v6_diesel"))
+
+
+def test_pareto_draws_a_duplicate_design_once_and_explains_s():
+    import pandas as pd
+
+    from mountopt.plotting import plot_pareto
+
+    t = pd.DataFrame(
+        {
+            "point": [0, 1, 2, 3],
+            "kind": ["epsilon"] * 4,
+            "success": [True] * 4,
+            "pareto": [True, True, True, False],
+            "S": [0.0, 1.0, 1.0, 2.0],
+            "F": [1.8, 0.5, 0.5, 0.6],
+            "duplicate_of": [None, None, 1, None],
+        }
+    )
+    ax = plot_pareto(t)
+    front = ax.lines[0]
+    assert list(front.get_xdata()) == [0.0, 1.0]  # point 2 is point 1's design: drawn once
+    assert "sum E^2" in ax.get_xlabel() and "10 mm" in ax.get_xlabel()

@@ -92,3 +92,23 @@ def test_round_on_the_command_line(cli, tmp_path):
     assert "rounded to 0.1 mm, 1 N/m, 0.001 deg" in out.read_text()
     bad = cli("optimize", "v6_diesel", "--band", "9", "13.5", "--round", "posn=1mm")
     assert bad.code == 2 and "did you mean 'position'" in bad.err
+
+
+def test_scipy_names(cleared):
+    import numpy as np
+
+    assert np.array_equal(cleared.x, cleared.E) and cleared.nit == cleared.stats.iterations
+    assert cleared.fun == cleared.penalties.objective
+    assert cleared.fun == pytest.approx(float(cleared.E @ cleared.E), rel=1e-14)  # sum E^2
+
+
+def test_the_summary_gives_the_sag_before_and_after(cli, v6):
+    import numpy as np
+
+    r = cli(
+        "optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "clear-band", "--starts", "2"
+    )
+    line = next(x for x in r.out.splitlines() if x.startswith("static sag under the weight"))
+    cg = mountopt.analyze(v6).static.cg_displacement
+    sag = 1e3 * float(np.linalg.norm([cg["x"], cg["y"], cg["z"]]))
+    assert f"C.G. {sag:.2f} -> " in line and "largest mount deflection" in line

@@ -115,6 +115,7 @@ def format_result(result) -> str:
             else f"forced response of the problem's excitations, {r.fine_points} points"
         )
         out.append(f"{line} over {lo:g}-{hi:g} {unit} ({how})")
+    out.append(_sag_line(result))
     shown_change = {
         "position": lambda v: f"{v * 1e3:.1f} mm",
         "stiffness": lambda v: f"{100 * v:.2f} %",
@@ -153,6 +154,25 @@ def format_result(result) -> str:
         f"frequency check error {result.design.frequency_check_error_hz:.1e} Hz"
     )
     return "\n".join(out)
+
+
+def _sag_line(result) -> str:
+    """Static sag under the weight, and the largest mount deflection, before and after."""
+    import numpy as np
+
+    from mountopt.analysis.static import static_deflection
+
+    def sag(system) -> tuple[float, float]:
+        st = static_deflection(system)
+        cg = float(np.linalg.norm([st.cg_displacement[d] for d in ("x", "y", "z")]))
+        mounts = st.mounts.filter(like="deflection_").to_numpy()
+        return 1e3 * cg, 1e3 * float(np.abs(mounts).max())
+
+    (c0, m0), (c1, m1) = sag(result.initial), sag(result.final)
+    return (
+        f"static sag under the weight: C.G. {c0:.2f} -> {c1:.2f} mm, "
+        f"largest mount deflection {m0:.2f} -> {m1:.2f} mm"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -351,6 +351,22 @@ class OptimizationResult:
             index=pd.Index(range(1, 7), name="mode"),
         )
 
+    # --- scipy.optimize.OptimizeResult's names, for users who know them ----------------
+    @property
+    def x(self) -> np.ndarray:
+        """The solution vector: the normalised changes ``E`` (as :attr:`E`)."""
+        return self.E
+
+    @property
+    def fun(self) -> float:
+        """The objective at the solution (checked: as :attr:`Penalties.objective`)."""
+        return self.penalties.objective
+
+    @property
+    def nit(self) -> int:
+        """IPOPT iterations of the best start."""
+        return self.stats.iterations
+
     def rounded(self, steps: dict[str, Any] | None = None) -> RoundedDesign:
         """The final design on a grid (default 0.01 mm, 1 N/m, 0.001 deg), checked again.
 

@@ -30,12 +30,16 @@ def plot_pareto(
     """Every sweep row as a point, the Pareto front as a line, ``chosen`` (a point number)
     starred. Weighted-sum and epsilon sweeps plot ``F`` against ``S``; clearance sweeps plot
     the size of change against the margin. Accepts a table, a CSV path or a SweepResult."""
-    t = _table(sweep)
+    t = full = _table(sweep)
+    if "duplicate_of" in t.columns:  # the same design twice is one point on the plot
+        dup = t["duplicate_of"]
+        t = t[dup.isna() | dup.astype(str).str.strip().isin(["", "nan", "None"])]
     ax = new_axes(ax)
     ok = _truthy(t["success"])
     front = _truthy(t["pareto"])
     clearance = (t["kind"] == "clearance").all()
-    x, y = ("margin_hz", "S") if clearance else ("S", "F")
+    force = (t["kind"] == "force").all() and "response_value" in t.columns
+    x, y = ("margin_hz", "S") if clearance else ("S", "response_value" if force else "F")
     if (ok & ~front).any():
         ax.scatter(
             t.loc[ok & ~front, x], t.loc[ok & ~front, y], s=22, color=BEFORE, label="dominated"
@@ -52,7 +56,7 @@ def plot_pareto(
     f = t[front].sort_values(x)
     ax.plot(f[x], f[y], "-o", color=AFTER, ms=4, lw=1.4, label=label or "Pareto front")
     if chosen is not None:
-        row = t[t["point"] == chosen]
+        row = full[full["point"] == chosen]  # a duplicate can be chosen: it is that design
         if row.empty:
             from mountopt.errors import DesignError
 
@@ -68,12 +72,13 @@ def plot_pareto(
             label=f"chosen: point {chosen}",
         )
     kind = str(t["kind"].iloc[0])
+    size = "size of change S = sum E^2 (E = 1: 10 mm, 10 % or 10 deg at the default scales)"
     if clearance:
         ax.set_xlabel("clearance margin on both sides of the band (Hz)")
-        ax.set_ylabel("size of change S (normalised units squared)")
+        ax.set_ylabel(size)
     else:
-        ax.set_xlabel("size of change S (normalised units squared)")
-        ax.set_ylabel("band penalty F")
+        ax.set_xlabel(size)
+        ax.set_ylabel("transmitted force (the sweep's measure, N)" if force else "band penalty F")
     ax.set_title(
         f"Trade-off, {kind} sweep ({len(t)} points, {int(front.sum())} on the front)", fontsize=10
     )
