@@ -319,7 +319,7 @@ SWEEP = [
     "--kind",
     "weights",
     "--points",
-    "200",
+    "600",  # long enough (several seconds) that a signal after 8 rows is never too late
     "--starts",
     "1",
     "--quiet",
@@ -378,14 +378,14 @@ def test_killed_sweep_leaves_no_orphans_and_resumes(tmp_path, full_sweep, sig, j
         time.sleep(0.1)
     assert not [w for w in workers if _alive(w)], "workers outlived the sweep"
     partial = pd.read_csv(cut)  # valid, every finished row kept once
-    assert 8 <= len(partial) < 200
+    assert 8 <= len(partial) < 600
     assert partial["point"].is_unique
     # the lock of a killed run does not block the resume
     done = _popen([*args, "--resume"], tmp_path)
     _, err = done.communicate(timeout=600)
     assert done.returncode == 0, err
     table = pd.read_csv(cut).sort_values("point").reset_index(drop=True)
-    assert len(table) == 200 and table["point"].is_unique
+    assert len(table) == 600 and table["point"].is_unique
     ref = full_sweep.sort_values("point").reset_index(drop=True)
     np.testing.assert_allclose(table["F"], ref["F"], rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(table["S"], ref["S"], rtol=1e-6, atol=1e-9)
