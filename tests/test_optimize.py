@@ -237,7 +237,11 @@ def test_result_object(v6, tmp_path):
     with pytest.raises(AttributeError):
         r.F = 0.0  # frozen
     with pytest.raises(ValueError, match="read-only"):
-        r.frequencies_hz[0] = 1.0
+        r.design.frequencies_hz[0] = 1.0
+    f = r.frequencies_hz  # a Series by mode, as the analysis gives; a copy to play with
+    assert list(f.index) == [1, 2, 3, 4, 5, 6] and f.index.name == "mode"
+    f[1] = 1.0
+    assert r.frequencies_hz[1] != 1.0
     ch = r.to_dataframe()
     assert list(ch.columns) == [
         "mount",

@@ -219,14 +219,25 @@ def run(args: argparse.Namespace) -> int:
         if rounded is not None:
             label = rounding_label(rounded.steps)
             if rounded.ok:
-                shown = ", ".join(f"{f:.3f}" for f in rounded.frequencies_hz)
-                print(f"rounded to {label}: {shown} Hz, every criterion met", file=sys.stderr)
+                if not args.json:  # part of the result (in --json: its "rounded" entry)
+                    shown = ", ".join(f"{f:.3f}" for f in rounded.frequencies_hz)
+                    print(f"written design rounded to {label}: {shown} Hz, every criterion met")
+                    sys.stdout.flush()
                 writes.append(
                     (
                         args.out,
                         lambda: result.save(args.out, overwrite=args.force, rounded=rounded),
                     )
                 )
+            elif not steps:
+                # the default grid only tidies the file: a design on an active constraint may
+                # not survive even 0.001 deg, so it is written as found, and said so
+                print(
+                    f"the design sits on a limit: rounded to {label} it would fail "
+                    f"{'; '.join(rounded.violations)}; written unrounded",
+                    file=sys.stderr,
+                )
+                writes.append((args.out, lambda: result.save(args.out, overwrite=args.force)))
             else:
                 rounding_failed = True
                 print(

@@ -37,6 +37,14 @@ def _frozen(a: Any) -> np.ndarray:
     return out
 
 
+def _by_mode(f: np.ndarray) -> pd.Series:
+    return pd.Series(
+        np.array(f, dtype=float),
+        index=pd.Index(range(1, len(f) + 1), name="mode"),
+        name="frequency_hz",
+    )
+
+
 def records(df: pd.DataFrame) -> list[dict[str, Any]]:
     """DataFrame rows as dicts, with NaN as None (valid JSON)."""
     return df.astype(object).where(df.notna(), None).to_dict(orient="records")
@@ -198,11 +206,12 @@ class OptimizationResult:
     stats: SolverStats = field(repr=False)
     starts: pd.DataFrame = field(repr=False)
     constraints: pd.DataFrame = field(repr=False, default_factory=pd.DataFrame)
-    initial_frequencies_hz: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
+    #: the start design's frequencies (eigh), as an array; read them as ``initial_frequencies_hz``
+    start_frequencies_hz: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
     response: ResponseSummary | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "initial_frequencies_hz", _frozen(self.initial_frequencies_hz))
+        object.__setattr__(self, "start_frequencies_hz", _frozen(self.start_frequencies_hz))
 
     # --- the usual questions, answered from the parts ----------------------------------
     @property
@@ -218,8 +227,17 @@ class OptimizationResult:
         return self.design.E
 
     @property
-    def frequencies_hz(self) -> np.ndarray:
-        return self.design.frequencies_hz
+    def frequencies_hz(self) -> pd.Series:
+        """The final design's natural frequencies (eigh), by mode ``1..6``, as the analysis.
+
+        A new Series each time: changing it changes nothing in the result.
+        """
+        return _by_mode(self.design.frequencies_hz)
+
+    @property
+    def initial_frequencies_hz(self) -> pd.Series:
+        """The start design's natural frequencies, by mode ``1..6``."""
+        return _by_mode(self.start_frequencies_hz)
 
     @property
     def space(self) -> Any:
@@ -254,7 +272,7 @@ class OptimizationResult:
     def in_band(self) -> np.ndarray:
         """Which final frequencies lie strictly inside the band."""
         lo, hi = self.band
-        f = self.frequencies_hz
+        f = self.design.frequencies_hz
         return (f > lo) & (f < hi)
 
     @property

@@ -585,7 +585,7 @@ class Redesign:
             ),
             starts=_start_table(checked, band),
             constraints=pd.DataFrame(report),
-            initial_frequencies_hz=self.initial_frequencies_hz,
+            start_frequencies_hz=self.initial_frequencies_hz,
             response=self._response_summary(problem, design, refinements)
             if design.response_settings is not None
             else None,
