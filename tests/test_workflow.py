@@ -112,3 +112,23 @@ def test_the_summary_gives_the_sag_before_and_after(cli, v6):
     cg = mountopt.analyze(v6).static.cg_displacement
     sag = 1e3 * float(np.linalg.norm([cg["x"], cg["y"], cg["z"]]))
     assert f"C.G. {sag:.2f} -> " in line and "largest mount deflection" in line
+
+
+def test_a_fragile_design_gets_its_monte_carlo_in_the_summary(cli, tmp_path):
+    import re
+
+    from mountopt.analysis.montecarlo import Tolerances, monte_carlo
+
+    out = tmp_path / "new.toml"
+    r = cli("optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "clear-band",
+            "--starts", "3", "--out", str(out))  # fmt: skip
+    m = re.search(r"Monte Carlo \(2,000 samples, uniform\) puts a frequency back into "
+                  r"9-13.5 Hz in (\d+) % of the samples", r.out)  # fmt: skip
+    assert m, r.out
+    other = monte_carlo(mountopt.load_problem(out), Tolerances(stiffness=0.1), samples=20000,
+                        seed=7, band=BAND, shares=False)  # fmt: skip
+    # 2,000 samples: a standard error of at most 1.1 %; 5 of them, and 0.5 % for the rounding
+    assert abs(int(m.group(1)) - 100 * other.any_in_band_probability) < 6.0
+    safe = cli("optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "clear-band",
+               "--margin", "1", "--starts", "3")  # fmt: skip
+    assert "Monte Carlo" not in safe.out

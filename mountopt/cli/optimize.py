@@ -116,6 +116,12 @@ def format_result(result) -> str:
         )
         out.append(f"{line} over {lo:g}-{hi:g} {unit} ({how})")
     out.append(_sag_line(result))
+    if (
+        problem.variant == "clear-band"
+        and result.success
+        and "--robust-stiffness" in result.message
+    ):
+        out.append(_tolerance_line(result))
     shown_change = {
         "position": lambda v: f"{v * 1e3:.1f} mm",
         "stiffness": lambda v: f"{100 * v:.2f} %",
@@ -154,6 +160,20 @@ def format_result(result) -> str:
         f"frequency check error {result.design.frequency_check_error_hz:.1e} Hz"
     )
     return "\n".join(out)
+
+
+def _tolerance_line(result) -> str:
+    """What a +-10 % rubber tolerance does to a design that sits near the band."""
+    from mountopt.analysis.montecarlo import Tolerances, monte_carlo
+
+    lo, hi = result.problem.band
+    mc = monte_carlo(
+        result.final, Tolerances(stiffness=0.10), samples=2000, seed=0, band=(lo, hi), shares=False
+    )
+    return (
+        f"a +-10 % stiffness Monte Carlo (2,000 samples, uniform) puts a frequency back into "
+        f"{lo:g}-{hi:g} Hz in {100 * mc.any_in_band_probability:.0f} % of the samples"
+    )
 
 
 def _sag_line(result) -> str:
