@@ -23,8 +23,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from launch import MOUNTOPT_AS_FROM_A_TERMINAL
 
 sys.path.insert(0, str(Path(__file__).parent))
 from independent import hand_frequencies
@@ -328,7 +331,7 @@ SWEEP = [
 
 def _popen(args: list[str], cwd: Path) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "mountopt", *args],
+        [*MOUNTOPT_AS_FROM_A_TERMINAL, *args],
         cwd=cwd,
         env=dict(os.environ, PYTHONWARNINGS="ignore"),
         stdout=subprocess.PIPE,

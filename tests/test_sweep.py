@@ -6,10 +6,14 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from launch import MOUNTOPT_AS_FROM_A_TERMINAL
 
 import mountopt
 from mountopt.errors import DesignError
@@ -255,7 +259,7 @@ def test_interrupt_and_resume(tmp_path, sig, jobs):
     cut = tmp_path / "cut.csv"
     env = dict(os.environ, PYTHONWARNINGS="ignore")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "mountopt", *args, "--out", str(cut)],
+        [*MOUNTOPT_AS_FROM_A_TERMINAL, *args, "--out", str(cut)],
         cwd=tmp_path,
         env=env,
         stdout=subprocess.PIPE,
