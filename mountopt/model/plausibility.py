@@ -83,7 +83,7 @@ def _span(values: np.ndarray) -> str:
 def _sag_notes(system: MountSystem) -> list[str]:
     from mountopt.model.assembly import mount_deflections  # the static solve's own kernel
 
-    weight = np.concatenate([system.body.mass * np.asarray(system.body.gravity), np.zeros(3)])
+    weight = system.static_loads()["gravity"]
     if not np.any(weight):
         return []
     with np.errstate(all="ignore"):

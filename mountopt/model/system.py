@@ -452,8 +452,14 @@ class MountSystem:
         return self.body.mass_matrix()
 
     def stiffness_matrix(self) -> np.ndarray:
-        """``K`` (6x6), N/m, N/rad and N m/rad."""
-        return stiffness_matrix(self.positions, self.rates, self.orientations, self.body.cg)
+        """``K`` (6x6), N/m, N/rad and N m/rad (a fresh copy: change it freely)."""
+        # assembled once per system: loading a file checks finiteness, restraint,
+        # conditioning, statics and plausibility, each on the same K (the system is frozen)
+        k = self.__dict__.get("_stiffness")
+        if k is None:
+            k = stiffness_matrix(self.positions, self.rates, self.orientations, self.body.cg)
+            object.__setattr__(self, "_stiffness", k)
+        return k.copy()
 
     # --- derived designs ---------------------------------------------------------------
     def with_design(
