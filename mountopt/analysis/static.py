@@ -50,6 +50,20 @@ class StaticDeflection:
             }
         return pd.DataFrame.from_dict(rows, orient="index").rename_axis("mount")
 
+    @property
+    def mounts_readable(self) -> pd.DataFrame:
+        """:attr:`mounts` for people: deflections in mm, forces in N, columns by axis."""
+        table = self.mounts
+        defl = table.filter(like="deflection_") * 1e3
+        defl.columns = [
+            c.removeprefix("deflection_").removesuffix("_m") + " (mm)" for c in defl.columns
+        ]
+        force = table.filter(like="force_")
+        force.columns = [
+            c.removeprefix("force_").removesuffix("_N") + " (N)" for c in force.columns
+        ]
+        return pd.concat([defl, force], axis=1)
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "load_case": self.name,

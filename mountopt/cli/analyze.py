@@ -91,17 +91,10 @@ def format_analysis(result, extras: dict | None = None) -> str:
         "C.G. rotation (mrad):  "
         + "  ".join(f"{d} {1e3 * cg[d]:+.3f}" for d in ("rx", "ry", "rz")),
     ]
-    mounts = st.mounts
-    defl = mounts.filter(like="deflection_") * 1e3
-    defl.columns = [
-        c.removeprefix("deflection_").removesuffix("_m") + " (mm)" for c in defl.columns
-    ]
-    force = mounts.filter(like="force_")
-    force.columns = [c.removeprefix("force_").removesuffix("_N") + " (N)" for c in force.columns]
     out += [
         "",
         "Mount deflection and force along the mount's axes:",
-        table(pd.concat([defl, force], axis=1), 2),
+        table(st.mounts_readable, 2),
     ]
     total = float(np.linalg.norm(st.load[:3]))
     out.append(f"(the mount forces carry the weight, {total:.1f} N)")

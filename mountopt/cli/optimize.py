@@ -68,6 +68,8 @@ def format_result(result) -> str:
     """The redesign as readable tables (the paper's Tables 5-8)."""
     import pandas as pd
 
+    from mountopt.optimize.solver import fragile_clearance
+
     problem = result.problem
     out = [
         f"Redesign of {result.initial.name} ({problem.describe()})",
@@ -119,7 +121,7 @@ def format_result(result) -> str:
     if (
         problem.variant == "clear-band"
         and result.success
-        and "--robust-stiffness" in result.message
+        and fragile_clearance(result.frequencies_hz, *problem.band)
     ):
         out.append(_tolerance_line(result))
     shown_change = {

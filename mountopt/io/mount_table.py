@@ -25,7 +25,7 @@ from mountopt.errors import (
     ProblemFileError,
     did_you_mean,
 )
-from mountopt.io.units import UNIT_KEYS, _to_internal
+from mountopt.io.units import UNIT_KEYS, unit_factor
 from mountopt.model.system import Mount
 
 __all__ = ["COLUMNS", "read_mount_table"]
@@ -107,7 +107,7 @@ def read_mount_table(path: str | os.PathLike[str]) -> tuple[tuple[Mount, ...], d
         factor = 1.0
         if kind is not None and unit:
             try:
-                factor = _to_internal(unit, kind[0])
+                factor = unit_factor(unit, kind[0])
             except ValueError as exc:
                 raise ProblemFileError(path, str(header), str(exc)) from None
             units.setdefault(kind[0], set()).add(unit)

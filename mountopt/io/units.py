@@ -31,7 +31,7 @@ from typing import Any
 
 from mountopt.errors import DesignError, did_you_mean
 
-__all__ = ["UNIT_KEYS", "convert_problem_data", "parse_quantity", "unit_factors"]
+__all__ = ["UNIT_KEYS", "convert_problem_data", "parse_quantity", "unit_factor", "unit_factors"]
 
 #: The internal unit of each key, and what a unit of that kind looks like (for messages).
 UNIT_KEYS: dict[str, tuple[str, str]] = {
@@ -64,8 +64,14 @@ def _registry() -> Any:
     return pint.UnitRegistry()
 
 
-def _to_internal(text: str, kind: str) -> float:
-    """How many internal units (``UNIT_KEYS[kind][0]``) one ``text`` is; ValueError if not."""
+def unit_factor(text: str, kind: str) -> float:
+    """How many internal units (``UNIT_KEYS[kind][0]``) one ``text`` is; ValueError if not.
+
+    Examples
+    --------
+    >>> unit_factor("N/mm", "stiffness")
+    1000.0
+    """
     import pint
 
     ureg = _registry()
@@ -101,7 +107,7 @@ def unit_factors(table: Mapping[str, Any], error: Callable[[str, str], Exception
         if not isinstance(value, str):
             raise error(f"units.{key}", f"expected a unit string ({UNIT_KEYS[key][1]})")
         try:
-            factors[key] = _to_internal(value, key)
+            factors[key] = unit_factor(value, key)
         except ValueError as exc:
             raise error(f"units.{key}", str(exc)) from None
     return factors
@@ -215,7 +221,7 @@ def parse_quantity(text: str, kind: str, what: str) -> float:
         raise DesignError(f"{what}: {text!r} is not a number with a unit (e.g. 2mm, 5deg)")
     unit = str(q.units)
     try:
-        factor = _to_internal(unit, kind)
+        factor = unit_factor(unit, kind)
     except ValueError:
         raise DesignError(f"{what}: {text!r} is not {UNIT_KEYS[kind][1]}") from None
     return float(q.magnitude) * factor

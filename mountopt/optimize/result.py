@@ -277,11 +277,11 @@ class OptimizationResult:
 
     @property
     def n_in_band(self) -> int:
-        return int(count_in_band(self.frequencies_hz, *self.band))
+        return int(count_in_band(self.design.frequencies_hz, *self.band))
 
     @property
     def initial_n_in_band(self) -> int:
-        return int(count_in_band(self.initial_frequencies_hz, *self.band))
+        return int(count_in_band(self.start_frequencies_hz, *self.band))
 
     @property
     def largest_changes(self) -> dict[str, float]:
@@ -399,6 +399,7 @@ class OptimizationResult:
         >>> r.rounded({"position": 0.001}).ok  # to 1 mm: 8.999 Hz falls into the band
         False
         """
+        from mountopt.errors import DesignError
         from mountopt.model.design import DEFAULT_ROUNDING, round_design
         from mountopt.optimize.check import CheckedDesign
 
@@ -406,7 +407,7 @@ class OptimizationResult:
         system = round_design(self.final, self.initial, grid)
         try:
             E = self.space.changes_of(system)
-        except Exception:  # a grid that breaks a linked factor: the criteria see the nearest
+        except DesignError:  # a grid that breaks a linked factor: the criteria see the nearest
             E = self.E
         design = CheckedDesign(self.space, E, None, given_system=system)
         values = self.problem.parameter_values()
@@ -434,7 +435,7 @@ class OptimizationResult:
             "status": self.status,
             "message": self.message,
             **self.design.to_dict(),
-            "initial_frequencies_hz": self.initial_frequencies_hz.tolist(),
+            "initial_frequencies_hz": self.start_frequencies_hz.tolist(),
             **self.penalties.to_dict(),
             "largest_changes": self.largest_changes,
             "at_bounds": [{"parameter": k, "bound": v} for k, v in self.at_bounds],
@@ -457,7 +458,7 @@ class OptimizationResult:
         row: dict[str, Any] = {
             **self.penalties.to_dict(),
             "n_in_band": self.n_in_band if self.problem.band is not None else math.nan,
-            **{f"f{k + 1}_hz": f for k, f in enumerate(self.frequencies_hz)},
+            **{f"f{k + 1}_hz": f for k, f in enumerate(self.design.frequencies_hz)},
             "status": self.status,
             "success": self.success,
             "iterations": self.stats.iterations,
@@ -504,7 +505,7 @@ class OptimizationResult:
 
         band = self.problem.band
         what = self.problem.variant + (f", band {band[0]:g}-{band[1]:g} Hz" if band else "")
-        system, f = (self.final, self.frequencies_hz)
+        system, f = (self.final, self.design.frequencies_hz)
         note = ""
         if rounded is not None:
             system, f = rounded.system, rounded.frequencies_hz

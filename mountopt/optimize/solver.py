@@ -843,17 +843,29 @@ def optimize(
 _FRAGILE = math.sqrt(1.1) - 1
 
 
-def _nearness(frequencies_hz: np.ndarray, lo: float, hi: float) -> str:
-    """How near the band the closest frequency sits, and what to do when that is fragile."""
+def nearest_to_band(frequencies_hz: Any, lo: float, hi: float) -> tuple[float, float, str] | None:
+    """The frequency nearest the band outside it: ``(gap Hz, frequency Hz, "below"|"above")``."""
     f = np.asarray(frequencies_hz, dtype=float)
     below, above = f[f <= lo], f[f >= hi]
     gaps = [(lo - below.max(), float(below.max()), "below")] if below.size else []
     gaps += [(above.min() - hi, float(above.min()), "above")] if above.size else []
-    if not gaps:
+    return min(gaps) if gaps else None
+
+
+def fragile_clearance(frequencies_hz: Any, lo: float, hi: float) -> bool:
+    """Whether a +-10 % stiffness tolerance could move the nearest frequency into the band."""
+    near = nearest_to_band(frequencies_hz, lo, hi)
+    return near is not None and near[0] < _FRAGILE * near[1]
+
+
+def _nearness(frequencies_hz: np.ndarray, lo: float, hi: float) -> str:
+    """How near the band the closest frequency sits, and what to do when that is fragile."""
+    near = nearest_to_band(frequencies_hz, lo, hi)
+    if near is None:
         return ""
-    gap, at, side = min(gaps)
+    gap, at, side = near
     text = f", nearest {at:.4g} Hz ({gap:.3g} Hz {side})"
-    if gap < _FRAGILE * at:
+    if fragile_clearance(frequencies_hz, lo, hi):
         text += (
             "; a +-10 % stiffness tolerance moves it by up to 4.9 %: "
             "--margin or --robust-stiffness 10 keeps it clear"

@@ -126,19 +126,13 @@ def _design_sections(system: Any, band: Sequence[float] | None, samples: int, se
     )
     st = a.static
     cg = st.cg_displacement
-    defl = st.mounts.filter(like="deflection_") * 1e3
-    defl.columns = [
-        c.removeprefix("deflection_").removesuffix("_m") + " (mm)" for c in defl.columns
-    ]
-    force = st.mounts.filter(like="force_")
-    force.columns = [c.removeprefix("force_").removesuffix("_N") + " (N)" for c in force.columns]
     out.append(
         "<h2>Static deflection under gravity</h2><p>C.G. translation (mm): "
         + ", ".join(f"{d} {1e3 * cg[d]:+.3f}" for d in ("x", "y", "z"))
         + "; rotation (mrad): "
         + ", ".join(f"{d} {1e3 * cg[d]:+.3f}" for d in ("rx", "ry", "rz"))
         + "</p>"
-        + _table(pd.concat([defl, force], axis=1), 2)
+        + _table(st.mounts_readable, 2)
     )
     if body.crank_axis is not None:
         from mountopt.analysis.roll_axis import roll_axes
