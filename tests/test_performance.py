@@ -144,6 +144,21 @@ def test_lifted_stiffness_for_many_mounts_same_optimum(monkeypatch):
     assert a.penalties.objective == pytest.approx(b.penalties.objective, rel=1e-6)
 
 
+def test_analyze_does_not_import_the_optimiser():
+    # analyze needs neither the solver nor a redesign problem (0.2 s of imports): neither
+    # the trust list of --user-module nor a flag parser in mountopt.optimize brings them
+    code = (
+        "import contextlib, io, sys\n"
+        "from mountopt.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['analyze', 'v6_diesel', '--samples', '200']) == 0\n"
+        "print(sorted(m for m in sys.modules if m.startswith('mountopt.optimize.')"
+        " and m.rpartition('.')[2] in ('problem', 'solver', 'nlp', 'result')))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
 def test_start_up_imports_only_what_the_command_needs():
     code = (
         "import sys, mountopt.cli as c; c.build_parser(); "
@@ -165,6 +180,20 @@ def test_start_up_imports_only_what_the_command_needs():
         (["optimize", "v6_diesel", "--band", "9", "13.5", "--starts", "1"], ["casadi", "numpy"]),
         (
             ["optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "clear-band", "--json"],
+            ["casadi", "numpy"],
+        ),
+        # the force redesign: the response's tables make DataFrames only when asked
+        (
+            [
+                "optimize",
+                "v6_diesel_idle",
+                "--variant",
+                "force",
+                "--max-size",
+                "3.976",
+                "--starts",
+                "1",
+            ],
             ["casadi", "numpy"],
         ),
         # force-deflection curves: scipy for their PCHIP (only then), still no pandas

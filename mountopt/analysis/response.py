@@ -57,10 +57,9 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from mountopt.errors import DesignError, MountoptWarning, check_count, did_you_mean
 from mountopt.model.dynamic_stiffness import (
@@ -72,6 +71,9 @@ from mountopt.model.dynamic_stiffness import (
 )
 from mountopt.model.system import DOF_LABELS, MOUNT_AXES, MountSystem
 from mountopt.model.validate import check_band
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "METHODS",
@@ -654,6 +656,8 @@ class ForcedResponse:
     def mount_peak_forces(self) -> pd.DataFrame:
         """Each mount's peak force over the cycle (its force vector's ellipse), N, one column
         per mount."""
+        import pandas as pd
+
         peak = np.sqrt(sum(ellipse_peak2(f) for f in self.mount_forces_local))
         return pd.DataFrame(
             peak, index=self._index(), columns=pd.Index(self.system.mount_names, name="mount")
@@ -702,6 +706,8 @@ class ForcedResponse:
     @property
     def mount_forces(self) -> pd.DataFrame:
         """Force magnitude of every mount and local axis (N), one row per operating point."""
+        import pandas as pd
+
         n = len(self.system.mounts)
         mag = _rss(self.mount_forces_local).reshape(len(self.values), n * 3)
         cols = pd.MultiIndex.from_product(
@@ -713,6 +719,8 @@ class ForcedResponse:
     def cg(self, kind: str = "acceleration") -> pd.DataFrame:
         """C.G. motion magnitudes per DOF: ``displacement`` (m, rad), ``velocity`` or
         ``acceleration`` (m/s^2, rad/s^2)."""
+        import pandas as pd
+
         power = {"displacement": 0, "velocity": 1, "acceleration": 2}
         if kind not in power:
             raise DesignError(f"unknown motion {kind!r}" + did_you_mean(kind, power))
@@ -738,6 +746,8 @@ class ForcedResponse:
 
     def point(self, where: str | Sequence[float], kind: str = "acceleration") -> pd.DataFrame:
         """Motion magnitudes (x, y, z) of a body point (by name or coordinates)."""
+        import pandas as pd
+
         parts = self.point_motion(where, kind)
         return pd.DataFrame(_rss(parts), index=self._index(), columns=["x", "y", "z"])
 
@@ -761,6 +771,8 @@ class ForcedResponse:
     def by_order(self, measure: str = "rss_mount_force_n") -> pd.DataFrame:
         """Each harmonic's contribution to a measure (one column per order); the combined
         measure is their root-sum-square."""
+        import pandas as pd
+
         return pd.DataFrame(
             {h.label: getattr(self.harmonic(k), measure) for k, h in enumerate(self.harmonics)},
             index=self._index(),
@@ -797,6 +809,8 @@ class ForcedResponse:
 
     # --- tables ----------------------------------------------------------------------------
     def _index(self) -> pd.Index:
+        import pandas as pd
+
         return pd.Index(self.values, name=self.axis)
 
     def to_frame(self) -> pd.DataFrame:
@@ -813,6 +827,8 @@ class ForcedResponse:
         every mount axis's force (``1.compression_n``). Forces are N, or N per unit input
         where :attr:`per_input` says so.
         """
+        import pandas as pd
+
         df = pd.DataFrame(index=self._index())
         for h in self.harmonics:
             if self.axis == "frequency_hz" and np.array_equal(h.frequency_hz, self.values):

@@ -159,6 +159,8 @@ def user_modules(argv: Sequence[str]) -> list[str]:
 def load_user_modules(names: Sequence[str]) -> None:
     """Import and trust each module (its criteria and variants register themselves), before
     the parser is built: their flags and ``--variant`` choices come from the registries."""
+    if not names:  # importing the trust list costs mountopt.optimize (0.2 s for analyze)
+        return
     import importlib
 
     from mountopt.errors import DesignError

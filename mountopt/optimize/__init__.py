@@ -6,39 +6,35 @@ The rooms: :mod:`~mountopt.optimize.problem` (*what* is solved, one option set),
 (the criterion contract), :mod:`~mountopt.optimize.variants` (one object per variant, in a
 registry), :mod:`~mountopt.optimize.options` (how to solve), :mod:`~mountopt.optimize.result`,
 :mod:`~mountopt.optimize.summary` (what a result says) and :mod:`~mountopt.optimize.status`.
+Imported on first use: a module of the package (``mountopt.optimize.flags``) does not
+import the solver.
 """
 
-from mountopt.model.design import DEFAULT_SCALES, DEFAULT_VARY, GROUPS, DesignSpace
-from mountopt.model.validate import check_band
-from mountopt.optimize.criterion import BandClearance, Criterion, SizeLimit, row
-from mountopt.optimize.parameters import NLPParameter, ParameterValues
-from mountopt.optimize.penalties import band_penalty, count_in_band, size_penalty
-from mountopt.optimize.problem import DEFAULT_WEIGHTS, RedesignProblem
-from mountopt.optimize.result import OptimizationResult
-from mountopt.optimize.solver import Redesign, SolverOptions, optimize, start_points
-from mountopt.optimize.trust import trust_module
+from mountopt.lazy import lazy_attributes
 
-__all__ = [
-    "DEFAULT_SCALES",
-    "DEFAULT_VARY",
-    "DEFAULT_WEIGHTS",
-    "GROUPS",
-    "BandClearance",
-    "Criterion",
-    "DesignSpace",
-    "NLPParameter",
-    "OptimizationResult",
-    "ParameterValues",
-    "Redesign",
-    "RedesignProblem",
-    "SizeLimit",
-    "SolverOptions",
-    "band_penalty",
-    "check_band",
-    "count_in_band",
-    "optimize",
-    "row",
-    "size_penalty",
-    "start_points",
-    "trust_module",
-]
+_NAMES = {
+    "DEFAULT_SCALES": "mountopt.model.design",
+    "DEFAULT_VARY": "mountopt.model.design",
+    "GROUPS": "mountopt.model.design",
+    "DesignSpace": "mountopt.model.design",
+    "check_band": "mountopt.model.validate",
+    "BandClearance": "mountopt.optimize.criterion",
+    "Criterion": "mountopt.optimize.criterion",
+    "SizeLimit": "mountopt.optimize.criterion",
+    "row": "mountopt.optimize.criterion",
+    "NLPParameter": "mountopt.optimize.parameters",
+    "ParameterValues": "mountopt.optimize.parameters",
+    "band_penalty": "mountopt.optimize.penalties",
+    "count_in_band": "mountopt.optimize.penalties",
+    "size_penalty": "mountopt.optimize.penalties",
+    "DEFAULT_WEIGHTS": "mountopt.optimize.problem",
+    "RedesignProblem": "mountopt.optimize.problem",
+    "OptimizationResult": "mountopt.optimize.result",
+    "Redesign": "mountopt.optimize.solver",
+    "SolverOptions": "mountopt.optimize.solver",
+    "optimize": "mountopt.optimize.solver",
+    "start_points": "mountopt.optimize.solver",
+    "trust_module": "mountopt.optimize.trust",
+}
+__all__ = sorted(_NAMES)
+__getattr__, __dir__ = lazy_attributes(__name__, _NAMES, globals())
