@@ -217,3 +217,36 @@ def test_the_readmes_table_of_shipped_problems_lists_every_one():
     table = table.partition("\n\n")[0]
     listed = set(re.findall(r"^\| `(\w+)` \|", table, flags=re.M))
     assert listed == set(mountopt.shipped_problems())
+
+
+# --- a measured CSV with units in its header, as mount tables and catalogues take them ------
+@pytest.mark.parametrize(
+    "header", ["frequency_hz", "frequency_hz [Hz]", "frequency [Hz]", "Frequency (kHz)"]
+)
+def test_a_measured_csv_takes_a_frequency_unit_in_its_header(tmp_path, header):
+    from mountopt.io.measured import load_measured
+
+    table3 = mountopt.load_measured("v6_diesel_table3").frequencies_hz
+    scale = 1e-3 if "kHz" in header else 1.0
+    p = tmp_path / "test.csv"
+    p.write_text("\n".join([header, *(repr(scale * float(f)) for f in table3)]) + "\n")
+    assert load_measured(p).frequencies_hz == pytest.approx(table3, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("header", "message"),
+    [
+        ("frequency [mm]", "frequency [mm]: 'mm' is not a frequency, e.g. 'Hz' or 'kHz'"),
+        ("frequency [rpm]", "frequency [rpm]: 'rpm' is not a frequency, e.g. 'Hz' or 'kHz'"),
+        ("frequency [Hz],weight [%]", "weight [%]: weight takes no unit, got '%'"),
+        ("frequency [Hz],frequency_hz", "frequency_hz: a second column for frequency_hz"),
+    ],
+)
+def test_a_wrong_unit_in_a_measured_csv_is_one_line_naming_file_and_column(
+    cli, tmp_path, header, message
+):
+    p = tmp_path / "test.csv"
+    cells = ",".join(["4.2"] * len(header.split(",")))
+    p.write_text(f"{header}\n{cells}\n{cells}\n")
+    r = cli("update", "v6_diesel", "--measured", p)
+    assert r.code == 2 and r.err.strip() == f"mountopt: error: {p}:1: {message}", r.err

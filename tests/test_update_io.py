@@ -133,7 +133,12 @@ def test_csv_of_frequencies(tmp_path):
     p.write_text("frequency_hz\n4.17\nnan\n")
     with pytest.raises(MeasuredDataError, match=r"test\.csv:3: modes\[1\]\.frequency_hz: is NaN"):
         load_measured(p)
-    p.write_text("frequency\n4.17\n")
+    p.write_text("frequency\n4.17\n")  # rad/s? its unit is asked for (frequency [Hz] is read)
+    with pytest.raises(
+        MeasuredDataError, match=r"test\.csv:1: frequency: no unit: frequency \[Hz\]"
+    ):
+        load_measured(p)
+    p.write_text("frequncy_hz\n4.17\n")
     with pytest.raises(MeasuredDataError, match="unknown column; did you mean 'frequency_hz'"):
         load_measured(p)
 

@@ -18,8 +18,9 @@ TOML, SI units (``[units] length = "mm"`` for the points, as in problem files)::
     model_mode = 1                 # optional: the model mode (1-6) it is, if known; else
                                    # paired by MAC (with shapes) or by frequency
 
-A CSV has a header with a ``frequency_hz`` column (and optional ``weight``,
-``damping_ratio``, ``mode``). A Universal File (``.uff``/``.unv``; ``pip install
+A CSV has a header with a ``frequency_hz`` column (or ``frequency``, with a unit as mount
+tables have: ``frequency [Hz]``, ``frequency_hz [kHz]``) and optional ``weight``,
+``damping_ratio``, ``mode``. A Universal File (``.uff``/``.unv``; ``pip install
 "mountopt[uff]"``) gives nodes (dataset 15 or 2411, dataset 164 for its units) and normal
 modes (dataset 55, analysis type 2: the frequency and the three translations at each node).
 
@@ -58,7 +59,16 @@ __all__ = [
 TOP_KEYS = {"name", "title", "source", "note", "units", "points", "modes"}
 POINT_KEYS = {"name", "position"}
 MODE_KEYS = {"frequency_hz", "shape", "damping_ratio", "weight", "name", "model_mode"}
-CSV_COLUMNS = {"frequency_hz", "weight", "damping_ratio", "mode", "model_mode"}
+#: A CSV's columns and their unit kinds (:data:`CSV_KINDS`; ``None``: no unit).
+CSV_COLUMNS: dict[str, str | None] = {
+    "frequency_hz": "frequency",
+    "weight": None,
+    "damping_ratio": None,
+    "mode": None,
+    "model_mode": None,
+}
+CSV_ALIASES = {"frequency": "frequency_hz"}
+CSV_KINDS = {"frequency": ("Hz", "a frequency, e.g. 'Hz' or 'kHz'")}
 UNIT_KEYS = {"length"}
 UFF_SUFFIXES = (".uff", ".unv")
 
@@ -435,10 +445,22 @@ def _loads_csv(text: str, path: Path) -> MeasuredData:
     rows = [r for r in rows if any(c.strip() for c in r)]
     if not rows:
         raise where.error("", "empty: expected a header with frequency_hz and one row per mode")
-    header = [c.strip() for c in rows[0]]
-    for c in header:
-        if c not in CSV_COLUMNS:
-            raise MeasuredDataError(path, c, "unknown column" + did_you_mean(c, CSV_COLUMNS), 1)
+    from mountopt.io.mount_table import read_header
+
+    header: list[str] = []
+    factor = 1.0  # of the frequencies' unit, Hz
+    for written in (c.strip() for c in rows[0]):
+        name, unit, f = read_header(
+            path, written, CSV_COLUMNS, aliases=CSV_ALIASES, kinds=CSV_KINDS, seen=header,
+            error=MeasuredDataError, line=1,
+        )  # fmt: skip
+        if name == "frequency_hz" and not unit and "hz" not in written.lower():
+            # a bare "frequency" may be a test report's rad/s: its unit is asked for
+            raise MeasuredDataError(
+                path, written, "no unit: frequency [Hz] (or a column frequency_hz)", 1
+            )
+        header.append(name)
+        factor = f if name == "frequency_hz" else factor
     if "frequency_hz" not in header:
         raise MeasuredDataError(path, "frequency_hz", "missing column (the header names it)", 1)
     modes = []
@@ -459,7 +481,7 @@ def _loads_csv(text: str, path: Path) -> MeasuredData:
                 ) from None
 
         try:
-            f = _frequency(where, f"{key}.frequency_hz", number("frequency_hz"))
+            f = _frequency(where, f"{key}.frequency_hz", number("frequency_hz") * factor)
             weight = _weight(where, f"{key}.weight", number("weight")) if "weight" in cells else 1.0
             damping = number("damping_ratio") if cells.get("damping_ratio") else None
             stated = cells.get("model_mode")

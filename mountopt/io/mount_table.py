@@ -22,7 +22,7 @@ from __future__ import annotations
 import io
 import os
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,6 +40,7 @@ __all__ = [
     "COLUMNS",
     "TableRows",
     "read_frame",
+    "read_header",
     "read_mount_table",
     "read_mount_table_bytes",
     "read_rows",
@@ -225,36 +226,19 @@ def read_rows(
     :class:`~mountopt.errors.ProblemFileError` naming the file, the row and the
     column of what is wrong.
     """
-    aliases = aliases or {}
     headers: dict[str, tuple[str, float]] = {}  # our name -> (header as written, factor)
     units: dict[str, set[str]] = {}
     labelled: dict[str, str] = {}
     for header in frame.columns:
-        m = _HEADER.match(str(header))
-        raw = (m.group("name") if m else str(header)).strip().lower().replace(" ", "_")
-        name = aliases.get(raw, raw)
-        if name not in columns:
-            raise ProblemFileError(
-                path, str(header), "unknown column" + did_you_mean(name, [*columns, *aliases])
-            )
-        if name in headers:
-            raise ProblemFileError(path, str(header), f"a second column for {name}")
-        unit = (m.group("unit") or "").strip() if m else ""
+        name, unit, factor = read_header(
+            path, str(header), columns, aliases=aliases, kinds=kinds, labels=labels, seen=headers
+        )
         kind = columns[name]
-        factor = 1.0
         if name in labels:
             if unit:
                 labelled[name] = unit
-        elif kind is not None and unit:
-            try:
-                factor = unit_factor(unit, kind, kinds)
-            except ValueError as exc:
-                raise ProblemFileError(path, str(header), str(exc)) from None
-            units.setdefault(kind, set()).add(unit)
-        elif kind is None and unit:
-            raise ProblemFileError(path, str(header), f"{name} takes no unit, got {unit!r}")
         elif kind is not None:  # no unit: SI (or degrees)
-            units.setdefault(kind, set()).add(kinds[kind][0])
+            units.setdefault(kind, set()).add(unit or kinds[kind][0])
         headers[name] = (str(header), factor)
     missing = [c for c in required if c not in headers]
     if missing:
@@ -285,6 +269,50 @@ def read_rows(
             values[name] = number * factor
         rows.append((line, values))
     return TableRows(rows, units, labelled, {k: h for k, (h, _) in headers.items()})
+
+
+def read_header(
+    path: Path,
+    header: str,
+    columns: Mapping[str, str | None],
+    *,
+    aliases: Mapping[str, str] | None = None,
+    kinds: Mapping[str, tuple[str, str]] = UNIT_KEYS,
+    labels: Sequence[str] = (),
+    seen: Collection[str] = (),
+    error: type[ProblemFileError] = ProblemFileError,
+    line: int | None = None,
+) -> tuple[str, str, float]:
+    """One column's header, ``name [unit]`` (or ``name (unit)``): the column it is (by
+    ``columns`` or ``aliases``, case and spaces aside), its unit as written and the factor
+    to the internal unit of its kind (1 without a unit). ``error`` (at ``line``) names the
+    file and the header: an unknown column, one of ``seen`` again, a unit of the wrong kind.
+
+    Examples
+    --------
+    >>> read_header(Path("t.csv"), "Frequency [kHz]", {"frequency_hz": "frequency"},
+    ...             aliases={"frequency": "frequency_hz"}, kinds={"frequency": ("Hz", "Hz")})
+    ('frequency_hz', 'kHz', 1000.0)
+    """
+    aliases = aliases or {}
+    m = _HEADER.match(header)
+    raw = (m.group("name") if m else header).strip().lower().replace(" ", "_")
+    name = aliases.get(raw, raw)
+    if name not in columns:
+        hint = did_you_mean(name, [*columns, *aliases])
+        raise error(path, header, "unknown column" + hint, line)
+    if name in seen:
+        raise error(path, header, f"a second column for {name}", line)
+    unit = (m.group("unit") or "").strip() if m else ""
+    kind = columns[name]
+    if not unit or name in labels:
+        return name, unit, 1.0
+    if kind is None:
+        raise error(path, header, f"{name} takes no unit, got {unit!r}", line)
+    try:
+        return name, unit, unit_factor(unit, kind, kinds)
+    except ValueError as exc:
+        raise error(path, header, str(exc), line) from None
 
 
 def _mounts(path: Path, frame: Any) -> tuple[tuple[Mount, ...], dict[str, str]]:

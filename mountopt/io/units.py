@@ -143,6 +143,8 @@ def unit_factor(text: str, kind: str, kinds: Mapping[str, tuple[str, str]] = UNI
     try:
         if kind == "angle" and str(q.units) not in _ANGLES:
             raise ValueError
+        if kind == "frequency" and "radian" in str(q.to_root_units().units):
+            raise ValueError  # rpm, rad/s: a speed (pint's Hz of rpm would count radians)
         factor = float(q.to(internal).magnitude)
     except Exception:  # DimensionalityError, and pint's others (see _quantity)
         raise ValueError(f"{text!r} is not {what}") from None
