@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import argparse
 import difflib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 
 __all__ = [
     "ArgumentTypeError",
@@ -18,17 +19,20 @@ __all__ = [
     "IllConditionedSystemError",
     "InaccurateSolutionWarning",
     "InvalidSystemError",
+    "Keyword",
     "MeasuredDataError",
     "MissingDependencyError",
     "MountoptError",
     "MountoptWarning",
     "NoEquilibriumError",
     "OneLineArgumentParser",
+    "OutputExistsError",
     "PlausibilityWarning",
     "ProblemFileError",
     "SolverError",
     "UnrestrainedSystemError",
     "UpdateWarning",
+    "api_spelling",
     "did_you_mean",
     "one_line",
     "os_error_line",
@@ -36,8 +40,70 @@ __all__ = [
 ]
 
 
+@dataclass(frozen=True)
+class Keyword:
+    """An option named in a message, which each front end spells its own way.
+
+    The library's text spells it as the keyword (:func:`api_spelling`: ``catalogue=...``);
+    the command line as its flag (``--catalogue PARTS``: one mapping,
+    :func:`mountopt.cli.options.cli_spelling`), so a message is written once for both.
+
+    Parameters
+    ----------
+    name : str
+        The keyword (``catalogue``), or with ``criterion`` a criterion's ``name``.
+    value : str
+        How the API writes a value after ``=`` (``"..."`` any, ``"True"``); empty: the
+        option's name alone.
+    command : str
+        The function (and command) whose keyword it is, when a message may reach another
+        one (a sweep table's ``force`` read by ``pick``).
+    criterion : bool
+        ``name`` is a criterion's (the command line names its flag).
+
+    Examples
+    --------
+    >>> str(DesignError("give ", Keyword("catalogue", "..."), " to choose parts"))
+    'give catalogue=... to choose parts'
+    """
+
+    name: str
+    value: str = ""
+    command: str = ""
+    criterion: bool = False
+
+
+def api_spelling(keyword: Keyword) -> str:
+    """The library's spelling of a :class:`Keyword`: ``name`` or ``name=value``."""
+    return f"{keyword.name}={keyword.value}" if keyword.value else keyword.name
+
+
+#: How a front end spells a :class:`Keyword`.
+Spelling = Callable[[Keyword], str]
+
+
+def _spelled(parts: tuple[object, ...], spell: Spelling) -> str:
+    return "".join(spell(p) if isinstance(p, Keyword) else str(p) for p in parts)
+
+
 class MountoptError(Exception):
-    """Base class of all mountopt errors."""
+    """Base class of all mountopt errors.
+
+    A message given in parts, some of them :class:`Keyword` s, keeps them (``parts``) so
+    that each front end spells the options its own way (:func:`user_error_line`).
+    """
+
+    parts: tuple[object, ...] = ()
+
+    def __init__(self, *args: object) -> None:
+        if len(args) > 1 or any(isinstance(a, Keyword) for a in args):
+            if any(isinstance(a, Keyword) for a in args):
+                self.parts = args
+            args = (_spelled(args, api_spelling),)
+        super().__init__(*args)
+
+    def __reduce__(self):  # a worker's error keeps its parts (and its type) when pickled
+        return (type(self), self.parts) if self.parts else super().__reduce__()
 
 
 class OneLineArgumentParser(argparse.ArgumentParser):
@@ -98,6 +164,10 @@ class MeasuredDataError(ProblemFileError):
 
     ``key`` names the mode or point (``modes[2].shape``), as problem-file errors name keys.
     """
+
+
+class OutputExistsError(MountoptError, FileExistsError):
+    """An output that exists and was not to be replaced (the message says how to)."""
 
 
 class DesignError(MountoptError, ValueError):
@@ -171,13 +241,14 @@ def check_seed(seed: object) -> None:
     if seed is not None and (
         isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or int(seed) < 0
     ):
-        raise DesignError(f"seed must be a non-negative integer, got {seed!r}")
+        raise DesignError(Keyword("seed"), f" must be a non-negative integer, got {seed!r}")
 
 
 def check_count(
-    name: str, value: object, limit: int | None = None, why: str = "", minimum: int = 1
+    name: str | Keyword, value: object, limit: int | None = None, why: str = "", minimum: int = 1
 ) -> int:
     """A count between ``minimum`` and ``limit`` (if any); the error says why the limit is there.
+    ``name`` is a :class:`Keyword` where the count is an option (``starts``).
 
     Examples
     --------
@@ -192,9 +263,9 @@ def check_count(
 
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or int(value) < minimum:
         kind = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
-        raise DesignError(f"{name} must be {kind}, got {value!r}")
+        raise DesignError(name, f" must be {kind}, got {value!r}")
     if limit is not None and int(value) > limit:
-        raise DesignError(f"{name} = {value} is above the limit of {limit:,} ({why})")
+        raise DesignError(name, f" = {value} is above the limit of {limit:,} ({why})")
     return int(value)
 
 
@@ -219,12 +290,13 @@ def os_error_line(exc: OSError, path: object = None) -> str:
     return one_line(f"{where}: {exc.strerror}" if where else exc.strerror)
 
 
-def user_error_line(exc: BaseException) -> str | None:
+def user_error_line(exc: BaseException, spell: Spelling = api_spelling) -> str | None:
     """The one-line message of an error that is the user's (bad input, a file that cannot be
     read or written, input nested too deeply), or ``None`` for anything else (a bug).
 
-    The command line prints it after ``mountopt: error:`` (exit status 2); the web app shows
-    it inline. Neither ever shows a traceback for these.
+    The command line prints it after ``mountopt: error:`` (exit status 2), the options it
+    names spelled as flags (``spell``, see :class:`Keyword`); the web app shows it inline.
+    Neither ever shows a traceback for these.
 
     Examples
     --------
@@ -233,6 +305,8 @@ def user_error_line(exc: BaseException) -> str | None:
     >>> user_error_line(KeyError("x")) is None
     True
     """
+    if isinstance(exc, MountoptError) and exc.parts:
+        return one_line(_spelled(exc.parts, spell))
     if isinstance(exc, MountoptError | FileExistsError):
         return one_line(exc)
     if isinstance(exc, OSError):

@@ -231,3 +231,55 @@ def test_single_free_motion_is_named():
         mountopt.UnrestrainedSystemError, match=r"one motion is free: translation along x 100%$"
     ):
         mountopt.analyze(system)
+
+
+# --- the options an error names: flags on the command line, keywords in Python -------------
+@pytest.mark.parametrize(
+    ("argv", "cli_text", "api_words"),
+    [
+        (["optimize", "v6_diesel", "--variant", "price"], "give --catalogue PARTS", "catalogue="),
+        (["optimize", "transverse_progressive", "--band", "9", "13.5", "--robust-stiffness", "10"],
+         "error: --robust-stiffness: its rate corners", "robust_clearance"),
+        (["optimize", "v6_diesel", "--robust-stiffness", "10"],
+         "the penalty variant needs a band in Hz: --band LO HI", "band="),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--curve-form", "spline"],
+         "unknown --curve-form 'spline'", "curve_form"),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--vary", "rates", "--link-rates",
+          "lateral=foreaft"], "--link-rates: unknown axis 'foreaft'", "link_rates"),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--scale", "positon=1"],
+         "--scale: unknown group 'positon'; did you mean 'position'?", "scales"),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--fix", "7.x"],
+         "--fix '7.x': unknown mount '7'", "error: fix"),
+    ],
+)  # fmt: skip
+def test_cli_errors_name_flags_not_keywords(cli, argv, cli_text, api_words):
+    r = cli(*argv)
+    assert r.code == 2 and cli_text in r.err and api_words not in r.err, r.err
+    assert len(r.err.strip().splitlines()) == 1
+
+
+def test_python_errors_name_keywords(tmp_path):
+    from mountopt.errors import DesignError
+    from mountopt.io.atomic import write_text_atomic
+    from mountopt.optimize.problem import RedesignProblem
+
+    v6 = mountopt.load_problem("v6_diesel")
+    with pytest.raises(DesignError, match=r"give catalogue=\.\.\.$"):
+        RedesignProblem(v6, variant="price")
+    with pytest.raises(DesignError, match=r"needs a band in Hz: band=\(lo, hi\)$"):
+        RedesignProblem(v6, constraints=[mountopt.criteria.RobustClearance(0.1)]).require_band()
+    with pytest.raises(DesignError, match=r"^unknown curve_form 'spline'"):
+        RedesignProblem(v6, (9.0, 13.5), curve_form="spline")
+    (tmp_path / "out.toml").write_text("x")
+    with pytest.raises(FileExistsError, match=r"exists; pass overwrite=True to replace it$"):
+        write_text_atomic(tmp_path / "out.toml", "y")
+
+
+def test_an_existing_output_names_the_commands_flag(cli, tmp_path):
+    out = tmp_path / "out.toml"
+    out.write_text("x")
+    r = cli("optimize", "v6_diesel", "--band", "9", "13.5", "--out", out)
+    assert (
+        r.code == 2
+        and r.err.strip() == f"mountopt: error: {out}: exists; pass --force to replace it"
+    )

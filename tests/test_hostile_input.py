@@ -629,10 +629,13 @@ def test_pick_refuses_a_corrupt_design_cell(small_sweep, cli):
         csv.writer(fh, lineterminator="\n").writerows(rows)
     r = cli("pick", small_sweep, "--point", "0", "--out", small_sweep.with_name("p.toml"))
     assert r.code == 2, r.err  # was a ValueError traceback
-    assert r.err.strip() == (
-        f"mountopt: error: {small_sweep}:2: 1.position.x: expected a number, got 'abc' "
-        "(a corrupt row; --force starts over)"
+    assert r.err.strip() == (  # pick's own --force replaces NEW.toml: the hint names sweep's
+        f"mountopt: error: {small_sweep}:2: 1.position.x: expected a number, got 'abc': a "
+        "corrupt row (mountopt sweep --force starts over)"
     )
+    r = cli("sweep", "v6_diesel", "--band", "9", "13.5", "--kind", "clearance", "--points", "2",
+            "--starts", "1", "--min-energy-share", "50", "--out", small_sweep, "--resume")  # fmt: skip
+    assert r.code == 2 and r.err.strip().endswith("a corrupt row (--force starts over)"), r.err
 
 
 # --- 16. a --fix that names two things ---------------------------------------------------------

@@ -265,7 +265,7 @@ def test_a_lock_of_a_removed_lock_file_does_not_count(tmp_path, monkeypatch):
     [
         (["optimize", "v6_diesel", "--variant", "clear-band"], "the clear-band variant needs a band"),
         (["optimize", "v6_diesel_idle", "--variant", "force", "--robust-stiffness", "10"],
-         "the robust_clearance criterion needs a band"),
+         "--robust-stiffness needs a band"),
         (["sweep", "v6_diesel", "--kind", "epsilon", "--out", "e.csv"], "the epsilon sweep needs a band"),
     ],
 )  # fmt: skip
@@ -273,6 +273,7 @@ def test_a_missing_band_names_what_needs_it_and_the_flag(cli, tmp_path, monkeypa
     monkeypatch.chdir(tmp_path)
     r = cli(*argv)
     assert r.code == 2 and message in r.err and "--band LO HI" in r.err, r.err
+    assert "band=" not in r.err and "robust_clearance" not in r.err  # the API's words
     assert "penalty variant" not in r.err and len(r.err.strip().splitlines()) == 1
 
 
@@ -357,3 +358,44 @@ def test_new_takes_the_box_and_the_crank_axis(tmp_path, cli):
         r = cli("new", "--mounts", _csv(tmp_path), "--body", "v6_diesel", "--crank-axis", *bad,
                 "--out", tmp_path / "x.toml")  # fmt: skip
         assert r.code == 2 and message in r.err and len(r.err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--starts", "0"],
+         "--starts must be a positive integer, got 0"),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--seed", "-1"],
+         "--seed must be a non-negative integer, got -1"),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--margin-rpm", "-1"],
+         "--margin-rpm must be a non-negative finite number, got -1.0"),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--max-size", "-1"],
+         "--max-size must be a non-negative finite number, got -1.0"),
+        (["sweep", "v6_diesel", "--band", "9", "13.5", "--jobs", "0", "--out", "s.csv"],
+         "--jobs must be a positive integer, got 0"),
+        (["sweep", "v6_diesel", "--band", "9", "13.5", "--continuation", "--jobs", "2", "--out",
+          "s.csv"], "--continuation runs the points in order: use --jobs 1"),
+        (["sweep", "v6_diesel", "--band", "9", "13.5", "--kind", "epsilon", "--epsilon-on",
+          "positon", "--out", "s.csv"], "unknown --epsilon-on 'positon'; did you mean 'position'?"),
+        (["update", "v6_diesel", "--measured", "v6_diesel_table3", "--starts", "0"],
+         "--starts must be a positive integer, got 0"),
+        (["update", "v6_diesel", "--measured", "v6_diesel_table3", "--fit", "rate"],
+         "--fit: unknown group 'rate'; did you mean 'rates'?"),
+        (["update", "v6_diesel", "--measured", "v6_diesel_table3", "--prior", "rate=0.3"],
+         "--prior: unknown group 'rate'; did you mean 'rates'?"),
+        (["update", "v6_diesel", "--measured", "v6_diesel_table3", "--fix", "mass"],
+         "--fix 'mass': unknown mount 'mass'; did you mean 'body.mass'?"),
+        (["analyze", "v6_diesel", "--band", "9", "13.5", "--tolerance", "stiffness=10%",
+          "--distribution", "gauss"], "--distribution must be 'uniform' or 'normal', got 'gauss'"),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "reliability"],
+         "no uncertainty: give --tolerance NAME=VALUE (stiffness=PCT position=LEN "
+         "orientation=DEG) or --covariance FILE"),
+        (["report", "v6_diesel", "--out", "r.html", "--samples", "-1"],
+         "--samples must be an integer >= 0, got -1"),  # 0 is none: was "positive", as a tuple
+    ],
+)  # fmt: skip
+def test_a_bad_count_or_choice_names_its_flag(cli, tmp_path, monkeypatch, argv, message):
+    monkeypatch.chdir(tmp_path)
+    r = cli(*argv)
+    assert r.code == 2 and r.err.strip() == f"mountopt: error: {message}", r.err
+    assert not list(tmp_path.iterdir())  # refused before any file

@@ -17,7 +17,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mountopt.analysis.batch import frequencies_batch, modes_batch
-from mountopt.errors import DesignError, MountoptWarning, check_count, check_seed, did_you_mean
+from mountopt.errors import (
+    DesignError,
+    Keyword,
+    MountoptWarning,
+    check_count,
+    check_seed,
+    did_you_mean,
+)
 from mountopt.model.system import MountSystem
 from mountopt.model.validate import check_band
 
@@ -65,7 +72,8 @@ class Tolerances:
             raise DesignError("stiffness tolerance must be below 1 (100 %)")
         if self.distribution not in ("uniform", "normal"):
             raise DesignError(
-                f"distribution must be 'uniform' or 'normal', got {self.distribution!r}"
+                Keyword("distribution"),
+                f" must be 'uniform' or 'normal', got {self.distribution!r}",
             )
 
     @classmethod

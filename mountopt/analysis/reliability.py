@@ -49,7 +49,14 @@ from typing import Any
 import numpy as np
 
 from mountopt.analysis.montecarlo import Tolerances
-from mountopt.errors import DesignError, PlausibilityWarning, check_count, check_seed, did_you_mean
+from mountopt.errors import (
+    DesignError,
+    Keyword,
+    PlausibilityWarning,
+    check_count,
+    check_seed,
+    did_you_mean,
+)
 from mountopt.model.assembly import (
     mount_deflections,
     mount_transform,
@@ -300,9 +307,9 @@ class Uncertainty:
         """One-line errors for what does not fit ``system`` (and warnings)."""
         if self.empty:
             raise DesignError(
-                "no uncertainty: give tolerances (stiffness=PCT position=LEN orientation=DEG) "
-                "or a covariance file"
-            )
+                "no uncertainty: give ", Keyword("tolerance", "..."),
+                " (stiffness=PCT position=LEN orientation=DEG) or ", Keyword("covariance", "..."),
+            )  # fmt: skip
         if self.covariance is not None:
             self.covariance.mapping(system)
             self.covariance.check_values(system)

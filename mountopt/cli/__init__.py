@@ -258,6 +258,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not argv:
         parser.print_help()
         return EXIT_OK
+    args = None
     with _terminate_as_interrupt(), _progress_on_stderr(), _warnings_on_stderr():
         try:
             load_user_modules(user_modules(argv))
@@ -272,5 +273,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             sys.stderr.close()
             return EXIT_OK
         except (MountoptError, OSError, RecursionError) as exc:
-            print(f"mountopt: error: {user_error_line(exc)}", file=sys.stderr)
+            from mountopt.cli.options import cli_spelling  # the options it names, as flags
+
+            spell = cli_spelling(parser, getattr(args, "command", None))
+            print(f"mountopt: error: {user_error_line(exc, spell)}", file=sys.stderr)
             return EXIT_USAGE

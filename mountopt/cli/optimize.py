@@ -328,12 +328,10 @@ def catalogue_options(args: argparse.Namespace, options: dict) -> None:
             ("--max-nodes", args.max_nodes),
         ):
             if given is not None:
-                raise DesignError(
-                    f"{flag} chooses among catalogue parts: give --catalogue PARTS.csv"
-                )
+                raise DesignError(f"{flag} chooses among catalogue parts: give --catalogue PARTS")
         if objective in CATALOGUE_OBJECTIVES:
             raise DesignError(
-                f"--objective {objective} chooses catalogue parts: give --catalogue PARTS.csv"
+                f"--objective {objective} chooses catalogue parts: give --catalogue PARTS"
             )
         return
     from mountopt.io.catalogue import read_catalogue

@@ -20,7 +20,7 @@ import argparse
 from collections.abc import Callable
 from typing import Any
 
-from mountopt.errors import DesignError
+from mountopt.errors import DesignError, Keyword
 from mountopt.lazy import lazy_attributes
 
 __all__ = [
@@ -31,6 +31,7 @@ __all__ = [
     "band_from_args",
     "check_objective",
     "cli_names",
+    "cli_spelling",
     "deferred",
     "problem_options",
     "variant_options",
@@ -47,11 +48,17 @@ GROUP_KINDS = {
 #: ``--objective``'s choices with ``--catalogue`` (``optimize``), beside clear-band's measures
 #: of change: ``price`` the price variant (the cheapest parts), ``size`` the variant's own.
 CATALOGUE_OBJECTIVES = ("price", "size")
-#: Flags not spelled ``--`` plus the option's name (the summary's suggestions use these too).
+#: Flags not spelled ``--`` plus the option's name (the summary's suggestions and the
+#: errors' options use these too: :func:`cli_spelling`).
 FLAG_NAMES = {
     "range_margin": "--margin-rpm",
     "measure_point": "--point",
     "frequency_hz": "--frequency",
+    "overwrite": "--force",
+    "scales": "--scale",
+    "bounds": "--bound",
+    "priors": "--prior",
+    "operating_point": "--at",
 }
 
 # The parsers live with the flags (the criteria use them too); loaded on first use.
@@ -458,14 +465,90 @@ def check_objective(objective: str, *, catalogue: bool) -> None:
     raise DesignError(f"unknown --objective {objective!r}{hint}")
 
 
+def cli_spelling(
+    parser: argparse.ArgumentParser | None = None, command: str | None = None
+) -> Callable[[Keyword], str]:
+    """How the command line spells the options a message names (:class:`Keyword`): the
+    flag (:data:`FLAG_NAMES`), with its metavar where the message gives a value
+    (``catalogue=...`` is ``--catalogue PARTS``; a switch, ``overwrite=True``, is
+    ``--force``), a criterion as its first flag, and another command's option with its
+    command (``mountopt sweep --force``). ``parser`` (the ``mountopt`` parser) gives the
+    metavars of ``command``'s flags.
+
+    Examples
+    --------
+    >>> spell = cli_spelling()
+    >>> spell(Keyword("curve_form")), spell(Keyword("force", "True", command="sweep"))
+    ('--curve-form', 'mountopt sweep --force')
+    """
+
+    def spell(keyword: Keyword) -> str:
+        if keyword.criterion:
+            return _criterion_flag(keyword.name)
+        flag = FLAG_NAMES.get(keyword.name, "--" + keyword.name.replace("_", "-"))
+        value = _literal(keyword.value)
+        if isinstance(value, str | int | float) and not isinstance(value, bool):
+            flag += f" {value}"  # variant='price': --variant price
+        elif keyword.value and value is not True:  # a placeholder: catalogue=..., band=(lo, hi)
+            action = _flag_action(parser, keyword.command or command, flag)
+            flag += "" if action is None or action.nargs == 0 else " " + _metavar(action)
+        if keyword.command and keyword.command != command:
+            flag = f"mountopt {keyword.command} {flag}"
+        return flag
+
+    return spell
+
+
+def _literal(text: str) -> object:
+    """A keyword's value as Python reads it (``True``, ``'price'``); a placeholder
+    (``...``, ``(lo, hi)``) is ``None``."""
+    import ast
+
+    try:
+        value = ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return None
+    return None if value is Ellipsis else value
+
+
+def _criterion_flag(name: str) -> str:
+    """A criterion's first flag; one without flags (a variant's own) by its name in words."""
+    from mountopt.criteria import CLI_CRITERIA
+
+    criterion = CLI_CRITERIA.get(name)
+    return (
+        criterion.cli[0].name if criterion is not None and criterion.cli else name.replace("_", " ")
+    )
+
+
+def _flag_action(
+    parser: argparse.ArgumentParser | None, command: str | None, flag: str
+) -> argparse.Action | None:
+    """The action of ``flag`` in ``command``'s parser (``None`` if it has none)."""
+    for action in [] if parser is None else parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            sub = action.choices.get(command or "")
+            if sub is not None:
+                return next((a for a in sub._actions if flag in a.option_strings), None)
+    return None
+
+
+def _metavar(action: argparse.Action) -> str:
+    """What ``--help`` shows after the flag: ``PARTS``, ``LO HI``."""
+    metavar = action.metavar or action.dest.upper()
+    if isinstance(metavar, tuple):
+        return " ".join(metavar)
+    return " ".join([metavar] * action.nargs) if isinstance(action.nargs, int) else metavar
+
+
 def cli_names() -> Any:
     """How the command line spells the options a summary suggests (its flags)."""
-    from mountopt.criteria import RobustClearance
     from mountopt.optimize.summary import Names
 
-    robust = RobustClearance.cli[0].name
+    spell = cli_spelling()
+    robust = _criterion_flag("robust_clearance")
     return Names(
-        option=lambda name: FLAG_NAMES.get(name, "--" + name.replace("_", "-")),
+        option=lambda name: spell(Keyword(name)),
         variant=lambda name: f"--variant {name}",
         robust_stiffness=lambda x: f"{robust} {100 * x:g}",
     )

@@ -61,8 +61,8 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.out.lower().endswith((".html", ".htm")):
         raise DesignError(f"{args.out}: a report is an .html file")
-    if args.samples:
-        check_count("samples", args.samples, 10_000_000, "a report needs far fewer")
+    if args.samples:  # 0: no Monte Carlo
+        check_count("--samples", args.samples, 10_000_000, "a report needs far fewer", minimum=0)
     check_seed(args.seed)
     check_writable(args.out, overwrite=args.force)
     system = load_problem(args.problem)

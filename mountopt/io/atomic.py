@@ -23,6 +23,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from mountopt.errors import Keyword, OutputExistsError
+
 __all__ = ["OutputLockedError", "atomic_path", "exclusive_lock", "open_append", "write_text_atomic"]
 
 
@@ -58,8 +60,8 @@ def _check_target(path: Path, overwrite: bool) -> int:
             raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(path))
         if not overwrite:
             kind = "is a link" if stat.S_ISLNK(st.st_mode) else "exists"
-            raise FileExistsError(
-                f"{path}: {kind}; pass overwrite=True (CLI: --force) to replace it"
+            raise OutputExistsError(
+                f"{path}: {kind}; pass ", Keyword("overwrite", "True"), " to replace it"
             )
         if stat.S_ISREG(st.st_mode):
             return stat.S_IMODE(st.st_mode)  # keep the mode of the file we replace

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from mountopt.errors import DesignError, did_you_mean
+from mountopt.errors import DesignError, Keyword, did_you_mean
 from mountopt.model.assembly import series_rates, stiffness_matrix
 from mountopt.model.system import MOUNT_AXES, MountSystem
 from mountopt.model.validate import nonnegative
@@ -137,10 +137,11 @@ def names_tuple(value: Any, what: str) -> tuple[str, ...]:
     return out
 
 
-def _check_groups(names: Iterable[str], what: str) -> None:
+def _check_groups(names: Iterable[str], option: str) -> None:
     for g in names:
         if g not in GROUPS:
-            raise DesignError(f"unknown {what} {g!r}" + did_you_mean(g, GROUPS))
+            hint = did_you_mean(g, GROUPS)
+            raise DesignError(Keyword(option), f": unknown group {g!r}{hint}")
 
 
 def _mapping(value: Any, what: str) -> dict[str, Any]:
@@ -158,12 +159,13 @@ def _parse_links(links: Sequence[str]) -> list[tuple[int, ...]]:
         names = [n.strip() for n in item.split("=")]
         if len(names) < 2:
             raise DesignError(
-                f"link_rates: expected AXIS=AXIS (e.g. lateral=fore_aft), got {item!r}"
+                Keyword("link_rates"), f": expected AXIS=AXIS (e.g. lateral=fore_aft), got {item!r}"
             )
         idx = set()
         for n in names:
             if n not in MOUNT_AXES:
-                raise DesignError(f"link_rates: unknown axis {n!r}" + did_you_mean(n, MOUNT_AXES))
+                hint = did_you_mean(n, MOUNT_AXES)
+                raise DesignError(Keyword("link_rates"), f": unknown axis {n!r}{hint}")
             idx.add(MOUNT_AXES.index(n))
         for g in [g for g in groups if g & idx]:
             idx |= g
@@ -239,7 +241,7 @@ class DesignSpace:
         vary = names_tuple(self.vary, "vary")
         if not vary:
             raise DesignError(f"nothing to vary: choose at least one of {', '.join(GROUPS)}")
-        _check_groups(vary, "group")
+        _check_groups(vary, "vary")
         vary = tuple(g for g in GROUPS if g in vary)  # canonical order, no repeats
         if "stiffness" in vary and "rates" in vary:
             raise DesignError(
@@ -259,15 +261,16 @@ class DesignSpace:
             raise DesignError("no mounts to vary")
         for m in mounts:
             if m not in names:
-                raise DesignError(f"unknown mount {m!r}" + did_you_mean(m, names))
+                hint = did_you_mean(m, names)
+                raise DesignError(Keyword("mounts"), f": unknown mount {m!r}{hint}")
         scales = dict(DEFAULT_SCALES)
         given = _mapping(self.scales, "scales")
-        _check_groups(given, "group in scales")
+        _check_groups(given, "scales")
         for g, v in given.items():
             scales[g] = nonnegative(f"scale for {g!r}", v, positive=True)
         bounds: dict[str, float] = {}
         given = _mapping(self.bounds, "bounds")
-        _check_groups(given, "group in bounds")
+        _check_groups(given, "bounds")
         for g, v in given.items():
             bounds[g] = nonnegative(f"bound for {g!r}", v, positive=True)
         links = names_tuple(self.link_rates, "link_rates")
@@ -294,18 +297,18 @@ class DesignSpace:
             if dot and item in names and mount in names and ambiguous:
                 groups = " ".join(f"{item}.{g}" for g in self.vary)
                 raise DesignError(
-                    f"fix {item!r} is ambiguous: the whole mount {item!r}, or mount {mount!r}'s "
+                    Keyword("fix"),
+                    f" {item!r} is ambiguous: the whole mount {item!r}, or mount {mount!r}'s "
                     f"{what}; to hold the whole mount give its groups ({groups}); for mount "
-                    f"{mount!r}'s {what}, rename mount {item!r}"
+                    f"{mount!r}'s {what}, rename mount {item!r}",
                 )
             if mount not in names:
                 # maybe a mount name with dots in it, given whole
                 if item in names:
                     out.add((item, "*", "*"))
                     continue
-                raise DesignError(
-                    f"fix {item!r}: unknown mount {mount!r}" + did_you_mean(mount, names)
-                )
+                hint = did_you_mean(mount, names)
+                raise DesignError(Keyword("fix"), f" {item!r}: unknown mount {mount!r}{hint}")
             if not what:
                 out.add((mount, "*", "*"))
             elif what in GROUPS:
@@ -314,9 +317,8 @@ class DesignSpace:
                 out.add((mount, _GROUP_OF_COMPONENT[what], what))
             else:
                 choices = [*GROUPS, *_GROUP_OF_COMPONENT]
-                raise DesignError(
-                    f"fix {item!r}: unknown parameter {what!r}" + did_you_mean(what, choices)
-                )
+                hint = did_you_mean(what, choices)
+                raise DesignError(Keyword("fix"), f" {item!r}: unknown parameter {what!r}{hint}")
         return out
 
     def _build_parameters(self) -> list[Parameter]:

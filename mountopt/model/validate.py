@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from mountopt.errors import InvalidSystemError
+from mountopt.errors import InvalidSystemError, Keyword
 
 __all__ = ["check_band", "nonnegative", "number", "percentage", "vector"]
 
@@ -57,19 +57,20 @@ def check_band(band: Any, what: str = "band") -> tuple[float, float]:
     return lo, hi
 
 
-def nonnegative(name: str, value: Any, positive: bool = False) -> float:
-    """A finite number ``>= 0`` (``> 0`` if ``positive``), else a DesignError naming it."""
+def nonnegative(name: str | Keyword, value: Any, positive: bool = False) -> float:
+    """A finite number ``>= 0`` (``> 0`` if ``positive``), else a DesignError naming it
+    (a :class:`~mountopt.errors.Keyword` where it is an option: ``margin``)."""
     from mountopt.errors import DesignError
 
     if isinstance(value, bool):
-        raise DesignError(f"{name} must be a number, got {value!r}")
+        raise DesignError(name, f" must be a number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise DesignError(f"{name} must be a number, got {value!r}") from None
+        raise DesignError(name, f" must be a number, got {value!r}") from None
     if not math.isfinite(v) or v < 0 or (positive and v == 0):
         need = "positive" if positive else "non-negative"
-        raise DesignError(f"{name} must be a {need} finite number, got {v}")
+        raise DesignError(name, f" must be a {need} finite number, got {v}")
     return v
 
 

@@ -28,7 +28,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mountopt.errors import ArgumentTypeError, DesignError, PlausibilityWarning, did_you_mean
+from mountopt.errors import (
+    ArgumentTypeError,
+    DesignError,
+    Keyword,
+    PlausibilityWarning,
+    did_you_mean,
+)
 from mountopt.model.catalogue import Catalogue
 from mountopt.model.curves import DEFAULT_FORM
 from mountopt.model.design import DEFAULT_VARY, DesignSpace, names_tuple
@@ -51,7 +57,14 @@ from mountopt.optimize.variants import VARIANTS, Variant
 if TYPE_CHECKING:
     from mountopt.optimize.catalogue import CatalogueLayout
 
-__all__ = ["DEFAULT_WEIGHTS", "OBJECTIVES", "RESPONSE_OPTIONS", "RedesignProblem", "warn_ignored"]
+__all__ = [
+    "DEFAULT_WEIGHTS",
+    "OBJECTIVES",
+    "RESPONSE_OPTIONS",
+    "RedesignProblem",
+    "band_needed",
+    "warn_ignored",
+]
 
 OBJECTIVES = ("sum_squares", "size_penalty")
 #: The options of the forced response (read only where the system has excitations).
@@ -71,11 +84,18 @@ DEFAULT_WEIGHTS = (float(WEIGHT_A.default), float(WEIGHT_B.default))
 
 def _choice(name: str, value: Any, choices: Sequence[str]) -> str:
     if not isinstance(value, str) or value not in choices:
-        hint = did_you_mean(str(value), choices)
+        hint: tuple[object, ...] = (did_you_mean(str(value), choices),)
         if name == "objective" and value == "price":  # the issue's spelling, the API's variant
-            hint = "; the cheapest catalogue parts are variant='price' (with catalogue=...)"
-        raise DesignError(f"unknown {name} {value!r}" + hint)
+            cheapest = Keyword("variant", "'price'"), " (with ", Keyword("catalogue", "..."), ")"
+            hint = ("; the cheapest catalogue parts are ", *cheapest)
+        raise DesignError("unknown ", Keyword(name), f" {value!r}", *hint)
     return value
+
+
+def band_needed(who: object) -> DesignError:
+    """The error of a variant, criterion or sweep (``who``: text or a :class:`Keyword`)
+    that needs a band and has none: how to give one."""
+    return DesignError(who, " needs a band in Hz: ", Keyword("band", "(lo, hi)"))
 
 
 def _catalogue(value: Any) -> Catalogue | None:
@@ -228,11 +248,10 @@ class RedesignProblem:
         except (TypeError, ValueError):
             raise DesignError(f"weights must be two numbers A B, got {self.weights!r}") from None
         set_(self, "weights", (nonnegative("weight a", a), nonnegative("weight b", b)))
-        set_(self, "deadband", nonnegative("deadband", self.deadband))
-        set_(self, "margin", nonnegative("margin", self.margin))
-        set_(self, "range_margin", nonnegative("range_margin", self.range_margin))
+        for name in ("deadband", "margin", "range_margin"):
+            set_(self, name, nonnegative(Keyword(name), getattr(self, name)))
         if self.max_size is not None:
-            set_(self, "max_size", nonnegative("max_size", self.max_size))
+            set_(self, "max_size", nonnegative(Keyword("max_size"), self.max_size))
         set_(self, "constraints", as_criteria(self.constraints))
         for name in ("rpm", "frequency_hz"):
             if getattr(self, name) is not None:
@@ -253,7 +272,9 @@ class RedesignProblem:
         set_(self, "same", names_tuple(self.same, "same"))
         if self.catalogue is None and (self.same or self.allowed_parts is not None):
             what = "same" if self.same else "allowed_parts"
-            raise DesignError(f"{what} chooses among catalogue parts: give catalogue=...")
+            raise DesignError(
+                Keyword(what), " chooses among catalogue parts: give ", Keyword("catalogue", "...")
+            )
         if self.catalogue is not None and self.system.has_curves:
             curved = next(m.name for m in self.system.mounts if m.curve)
             raise DesignError(
@@ -405,18 +426,20 @@ class RedesignProblem:
         corners = [c.name for c in self.constraints if getattr(c, "varies_rates", False)]
         if corners:
             raise DesignError(
-                f"{corners[0]}: its rate corners would move the operating point of the "
+                Keyword(corners[0], criterion=True),
+                ": its rate corners would move the operating point of the "
                 "force-deflection curves, which this criterion does not follow; check the "
-                "robustness with mountopt analyze's Monte Carlo instead"
+                "robustness with mountopt analyze's Monte Carlo instead",
             )
         from mountopt.optimize.sigma_clearance import SigmaClearance
 
         if any(isinstance(c, SigmaClearance) for c in self.criteria):
             raise DesignError(
-                "sigma_clearance: its first-order spreads and the verifying Monte Carlo take "
+                Keyword(SigmaClearance.name, criterion=True),
+                ": its first-order spreads and the verifying Monte Carlo take "
                 "the rates at the curves' origin, not the tangent rates at the operating point; "
                 "redesign with clear-band and check the probability with mountopt analyze "
-                "--tolerance ... --band (at the operating point)"
+                "--tolerance ... --band (at the operating point)",
             )
 
     # --- derived -----------------------------------------------------------------------
@@ -527,14 +550,10 @@ class RedesignProblem:
         """The band; without one, an error naming what needs it (the variant or a criterion)
         and how to give it."""
         if self.band is None:
-            who = f"the {self.variant} variant"
-            if not self.variant_impl.requires_band:
-                named = [c.name for c in self.criteria if c.requires_band]
-                who = f"the {named[0]} criterion" if named else who
-            raise DesignError(
-                f"{who} needs a band in Hz: band=(lo, hi) (command line: --band LO HI, "
-                "e.g. --band 9 13.5)"
-            )
+            named = [c.name for c in self.criteria if c.requires_band]
+            if self.variant_impl.requires_band or not named:
+                raise band_needed(f"the {self.variant} variant")
+            raise band_needed(Keyword(named[0], criterion=True))
         return self.band
 
     @classmethod

@@ -27,6 +27,7 @@ import numpy as np
 from mountopt.errors import (
     DesignError,
     InaccurateSolutionWarning,
+    Keyword,
     SolverError,
     check_count,
     check_seed,
@@ -79,7 +80,8 @@ def start_points(
     space: DesignSpace, starts: int, seed: int | None, spread: float = START_SPREAD
 ) -> np.ndarray:
     """``starts`` normalised start designs: the original first, then seeded random ones."""
-    check_count("starts", starts, MAX_STARTS, "split a larger study into runs, or use a sweep")
+    why = "split a larger study into runs, or use a sweep"
+    check_count(Keyword("starts"), starts, MAX_STARTS, why)
     check_seed(seed)
     rng = np.random.default_rng(seed)
     lo = np.maximum(space.lower, -spread)

@@ -15,9 +15,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from mountopt.errors import DesignError, did_you_mean
+from mountopt.errors import DesignError, Keyword, did_you_mean
 from mountopt.model.design import GROUPS
-from mountopt.optimize.problem import RedesignProblem
+from mountopt.optimize.problem import RedesignProblem, band_needed
 from mountopt.studies.kinds import EPSILON_TIE_BREAK, SweepKind, get_kind
 
 __all__ = [
@@ -63,15 +63,10 @@ class SweepSpec:
         get_kind(self.kind)  # a one-line error with a suggestion
         object.__setattr__(self, "grid", tuple(float(v) for v in self.grid))
         if self.epsilon_on not in ("S", *GROUPS):
-            raise DesignError(
-                f"epsilon limit on {self.epsilon_on!r}"
-                + did_you_mean(self.epsilon_on, ("S", *GROUPS))
-            )
+            hint = did_you_mean(self.epsilon_on, ("S", *GROUPS))
+            raise DesignError("unknown ", Keyword("epsilon_on"), f" {self.epsilon_on!r}{hint}")
         if self.problem.band is None and self.kind_impl.requires_band:
-            raise DesignError(
-                f"the {self.kind} sweep needs a band in Hz: band=(lo, hi) (command line: "
-                "--band LO HI)"
-            )
+            raise band_needed(f"the {self.kind} sweep")
 
     @property
     def kind_impl(self) -> SweepKind:

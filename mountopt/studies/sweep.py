@@ -32,17 +32,31 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mountopt.errors import ArgumentTypeError, DesignError, IgnoredOptionWarning, check_count
+from mountopt.errors import (
+    ArgumentTypeError,
+    DesignError,
+    IgnoredOptionWarning,
+    Keyword,
+    OutputExistsError,
+    check_count,
+)
 from mountopt.io.atomic import exclusive_lock, write_text_atomic
 from mountopt.model.system import MountSystem
 from mountopt.model.validate import check_band
-from mountopt.optimize.problem import RedesignProblem, warn_ignored
+from mountopt.optimize.problem import RedesignProblem, band_needed, warn_ignored
 from mountopt.optimize.solver import SolverOptions, split_options
 from mountopt.studies.kinds import get_kind
 from mountopt.studies.kinds.base import MAX_POINTS, POINTS_WHY
 from mountopt.studies.progress import Progress
 from mountopt.studies.spec import SweepSpec
-from mountopt.studies.table import RowWriter, add_pareto, columns_for, read_rows, write_table
+from mountopt.studies.table import (
+    STARTS_OVER,
+    RowWriter,
+    add_pareto,
+    columns_for,
+    read_rows,
+    write_table,
+)
 from mountopt.studies.worker import run_point, solve_point
 
 __all__ = ["DEFAULT_POINTS", "SweepResult", "load_sweep", "metadata_path", "row_system", "sweep"]
@@ -172,20 +186,20 @@ def read_metadata(meta_file: Path) -> SweepSpec:
     try:
         meta = json.loads(meta_file.read_text(encoding="utf-8"))
     except UnicodeDecodeError:
-        raise DesignError(f"{meta_file}: not a text file (--force starts over)") from None
+        raise DesignError(f"{meta_file}: not a text file", *STARTS_OVER) from None
     except json.JSONDecodeError as exc:
         raise DesignError(
-            f"{meta_file}: not valid JSON ({exc.msg} at line {exc.lineno}); --force starts over"
+            f"{meta_file}: not valid JSON ({exc.msg} at line {exc.lineno})", *STARTS_OVER
         ) from None
     if not isinstance(meta, dict) or not isinstance(meta.get("spec"), dict):
-        raise DesignError(f"{meta_file}: incomplete metadata, no 'spec' (--force starts over)")
+        raise DesignError(f"{meta_file}: incomplete metadata, no 'spec'", *STARTS_OVER)
     try:
         return SweepSpec.from_dict(meta["spec"])
     except DesignError as exc:
-        raise DesignError(f"{meta_file}: {exc} (--force starts over)") from None
+        raise DesignError(f"{meta_file}: ", *(exc.parts or (str(exc),)), *STARTS_OVER) from None
     except (KeyError, TypeError, ValueError) as exc:
         raise DesignError(
-            f"{meta_file}: incomplete metadata ({type(exc).__name__}: {exc}); --force starts over"
+            f"{meta_file}: incomplete metadata ({type(exc).__name__}: {exc})", *STARTS_OVER
         ) from None
 
 
@@ -271,19 +285,20 @@ def sweep(
     problem_kw["variant"] = kind_impl.variant
     base = RedesignProblem.of(system, **problem_kw)
     if base.band is None and kind_impl.requires_band:  # the kind's words, not its variant's
-        raise DesignError(
-            f"the {kind} sweep needs a band in Hz: band=(lo, hi) (command line: --band LO HI, "
-            "e.g. --band 9 13.5)"
-        )
+        raise band_needed(f"the {kind} sweep")
     warn_ignored(base, given)
     if base.uses_band:
         base.require_band()
     if continuation and (executor is not None or (jobs or os.cpu_count() or 1) > 1):
-        raise DesignError("continuation runs the points in order: use jobs=1 and no executor")
+        executor_too = () if executor is None else (" and no executor",)
+        raise DesignError(
+            Keyword("continuation"), " runs the points in order: use ", Keyword("jobs", "1"),
+            *executor_too,
+        )  # fmt: skip
     if jobs is not None:
-        check_count("jobs", jobs)
+        check_count(Keyword("jobs"), jobs)
     if points is not None:
-        check_count("points", points, MAX_POINTS, POINTS_WHY)
+        check_count(Keyword("points"), points, MAX_POINTS, POINTS_WHY)
     if grid is not None and not isinstance(grid, str | bytes):
         check_count("grid values", max(len(grid), 1), MAX_POINTS, POINTS_WHY)
     run = _Run(None if out is None else Path(out), resume, force, jobs, executor, progress)
@@ -335,7 +350,13 @@ def _existing_spec(run: _Run) -> SweepSpec | None:
         return None
     if not (run.resume or run.force):
         what = "is a link" if os.path.islink(run.out) else "exists"
-        raise FileExistsError(f"{run.out}: {what}; resume it (--resume) or replace it (--force)")
+        raise OutputExistsError(
+            f"{run.out}: {what}; resume it (",
+            Keyword("resume", "True"),
+            ") or replace it (",
+            Keyword("force", "True"),
+            ")",
+        )
     if run.resume and run.meta_file.exists():
         return read_metadata(run.meta_file)
     return None
@@ -362,7 +383,8 @@ def _grid(
         if points is not None and points != len(existing.grid):
             raise DesignError(
                 f"{run.meta_file}: cannot resume with {points} points: the sweep has "
-                f"{len(existing.grid)} (--force starts over)"
+                f"{len(existing.grid)}",
+                *STARTS_OVER,
             )
         return existing.grid  # the automatic grid the sweep started with
     if automatic:
@@ -388,16 +410,16 @@ def _sweep_locked(spec: SweepSpec, run: _Run, existing_spec: SweepSpec | None) -
             if diffs:
                 raise DesignError(
                     f"{meta_file}: cannot resume, the sweep was started with other settings: "
-                    + "; ".join(diffs[:4])
-                    + " (--force starts over)"
+                    + "; ".join(diffs[:4]),
+                    *STARTS_OVER,
                 )
             existing, found = read_rows(out_path, n_grid)
             notes += found
             done = set(int(p) for p in existing["point"])
         elif run.resume and os.path.lexists(out_path):
             raise DesignError(
-                f"{out_path}: cannot resume without its metadata file {meta_file.name} "
-                "(--force starts over)"
+                f"{out_path}: cannot resume without its metadata file {meta_file.name}",
+                *STARTS_OVER,
             )
         else:
             write_text_atomic(

@@ -51,9 +51,21 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from mountopt.errors import Keyword
 from mountopt.optimize.result import MAX_CHANGE_COLUMNS
 
-__all__ = ["base_columns", "columns_for", "parameter_columns", "pareto_mask", "result_row"]
+__all__ = [
+    "STARTS_OVER",
+    "base_columns",
+    "columns_for",
+    "parameter_columns",
+    "pareto_mask",
+    "result_row",
+]
+
+#: The end of an error in a sweep's files: a new sweep replaces them (``sweep(force=True)``;
+#: on the command line ``--force``, and ``mountopt sweep --force`` where ``pick`` reads them).
+STARTS_OVER = (" (", Keyword("force", "True", command="sweep"), " starts over)")
 
 FREQ_COLUMNS = [f"f{k}_hz" for k in range(1, 7)]
 #: Every table's columns after the point, the kind and the kinds' swept values.
@@ -284,7 +296,7 @@ def read_rows(path: Path, grid_size: int | None = None) -> tuple[pd.DataFrame, l
     data = path.read_bytes()
     notes: list[str] = []
     if not data.strip():
-        raise DesignError(f"{path}: empty file, not a sweep table (--force starts over)")
+        raise DesignError(f"{path}: empty file, not a sweep table", *STARTS_OVER)
     if not data.endswith(b"\n"):
         data = data[: data.rfind(b"\n") + 1]
         notes.append(f"{path}: the last line was unfinished (a run was cut): left out")
@@ -300,8 +312,7 @@ def read_rows(path: Path, grid_size: int | None = None) -> tuple[pd.DataFrame, l
     missing = [c for c in REQUIRED_COLUMNS if c not in df.columns]
     if missing:
         raise DesignError(
-            f"{path}: no sweep table header (missing columns {', '.join(missing)}); "
-            "--force starts over"
+            f"{path}: no sweep table header (missing columns {', '.join(missing)})", *STARTS_OVER
         )
     for col in [c for c in df.columns if c not in TEXT_COLUMNS]:
         raw = df[col]
@@ -312,8 +323,8 @@ def read_rows(path: Path, grid_size: int | None = None) -> tuple[pd.DataFrame, l
         if bad.any():
             i = int(np.flatnonzero(bad.to_numpy())[0])
             raise DesignError(
-                f"{path}:{i + 2}: {col}: expected a number, got {raw.iloc[i]!r} "
-                "(a corrupt row; --force starts over)"
+                f"{path}:{i + 2}: {col}: expected a number, got {raw.iloc[i]!r}: a corrupt row",
+                *STARTS_OVER,
             )
         df[col] = num
     df["point"] = df["point"].astype(int)

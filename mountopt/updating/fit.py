@@ -34,6 +34,7 @@ import numpy as np
 
 from mountopt.errors import (
     DesignError,
+    Keyword,
     MeasuredDataError,
     UpdateWarning,
     check_count,
@@ -576,7 +577,7 @@ def update(
         from mountopt.errors import did_you_mean
 
         raise DesignError(f"unknown method {method!r}" + did_you_mean(method, METHODS))
-    starts = check_count("starts", starts, 10_000, "a fit needs far fewer")
+    starts = check_count(Keyword("starts"), starts, 10_000, "a fit needs far fewer")
     check_seed(seed)
     measured = _measured(measured)
     _check_points(measured, system)

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from mountopt.errors import DesignError, did_you_mean
+from mountopt.errors import DesignError, Keyword, did_you_mean
 from mountopt.model.assembly import stiffness_matrix
 from mountopt.model.design import DesignSpace
 from mountopt.model.system import MOUNT_AXES, Body, MountSystem
@@ -189,42 +189,44 @@ class FitSpace:
         fit = (fit,) if isinstance(fit, str) else tuple(fit)
         for g in fit:
             if g not in FIT_GROUPS:
-                raise DesignError(f"unknown fit group {g!r}" + did_you_mean(g, FIT_GROUPS))
+                hint = did_you_mean(g, FIT_GROUPS)
+                raise DesignError(Keyword("fit"), f": unknown group {g!r}{hint}")
         self.system = system
         self.fit = tuple(g for g in FIT_GROUPS if g in fit)
         self.priors = dict(DEFAULT_PRIORS)
         for g, v in dict(priors or {}).items():
             if g not in DEFAULT_PRIORS:
-                raise DesignError(f"unknown prior group {g!r}" + did_you_mean(g, DEFAULT_PRIORS))
+                hint = did_you_mean(g, DEFAULT_PRIORS)
+                raise DesignError(Keyword("priors"), f": unknown group {g!r}{hint}")
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise DesignError(f"prior for {g!r} must be a positive number, got {v!r}")
             self.priors[g] = float(v)
         self.bounds = dict(DEFAULT_BOUNDS)
         for g, v in dict(bounds or {}).items():
             if g not in DEFAULT_BOUNDS:
-                raise DesignError(f"unknown bound group {g!r}" + did_you_mean(g, DEFAULT_BOUNDS))
+                hint = did_you_mean(g, DEFAULT_BOUNDS)
+                raise DesignError(Keyword("bounds"), f": unknown group {g!r}{hint}")
             self.bounds[g] = float(v)
         mount_fix, body_fix = _split_fix(tuple(fix))
         for item in body_fix:
             if item not in BODY_FIX:
-                raise DesignError(
-                    f"fix {item!r}: unknown body parameter" + did_you_mean(item, BODY_FIX)
-                )
+                hint = did_you_mean(item, BODY_FIX)
+                raise DesignError(Keyword("fix"), f" {item!r}: unknown body parameter{hint}")
         for item in mount_fix:  # the design space checks the rest; the mount always
             mount = item.rpartition(".")[0] or item
             if item not in system.mount_names and mount not in system.mount_names:
-                raise DesignError(
-                    f"fix {item!r}: unknown mount {mount!r}"
-                    + did_you_mean(mount, system.mount_names)
-                )
+                hint = did_you_mean(mount, system.mount_names)
+                body = did_you_mean(item, BODY_FIX)  # "mass": body.mass
+                if body.startswith("; did you") and not hint.startswith("; did you"):
+                    hint = body
+                raise DesignError(Keyword("fix"), f" {item!r}: unknown mount {mount!r}{hint}")
         added = [i for i, m in enumerate(system.mounts) if m.fit]
         ordinary = [m.name for m in system.mounts if not m.fit]
         chosen = ordinary if mounts is None else list(mounts)
         for name in chosen:
             if name not in system.mount_names:
-                raise DesignError(
-                    f"unknown mount {name!r}" + did_you_mean(name, system.mount_names)
-                )
+                hint = did_you_mean(name, system.mount_names)
+                raise DesignError(Keyword("mounts"), f": unknown mount {name!r}{hint}")
         groups = [g for g in MOUNT_GROUPS if g in self.fit]
         self.mount_space: DesignSpace | None = None
         if groups and chosen:

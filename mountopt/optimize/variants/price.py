@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mountopt.errors import DesignError
+from mountopt.errors import DesignError, Keyword
 from mountopt.optimize.criterion import BandClearance
 from mountopt.optimize.variants.base import NLPObjective, Rows, Variant
 
@@ -53,8 +53,7 @@ class Price(Variant):
     def check(self, problem: RedesignProblem) -> None:
         if problem.catalogue is None:
             raise DesignError(
-                "the price variant chooses catalogue parts: give catalogue=... "
-                "(--catalogue PARTS.csv)"
+                "the price variant chooses catalogue parts: give ", Keyword("catalogue", "...")
             )
         missing = [p.name for p in problem.catalogue.parts if p.price is None]
         if missing:
