@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import mountopt
-from mountopt.errors import DesignError
+from mountopt.errors import DesignError, PlausibilityWarning
 from mountopt.studies import load_sweep
 
 TESTS = Path(__file__).parent
@@ -362,7 +362,8 @@ def test_sweep_table_with_csv_metacharacters_in_names(cli, tmp_path):
 
     problem = tmp_path / "names.toml"
     problem.write_text(_renamed_v6(CSV_NAMES))
-    system = mountopt.load_problem(problem)
+    with pytest.warns(PlausibilityWarning, match=r"mount name 'x\\ny' holds a control character"):
+        system = mountopt.load_problem(problem)  # (once: the first such name, and a count)
     assert system.mount_names == CSV_NAMES
     out = tmp_path / "C.csv"
     result = sweep(system, BAND, "clearance", points=2, starts=1, out=out)  # was a KeyError
@@ -375,7 +376,8 @@ def test_sweep_table_with_csv_metacharacters_in_names(cli, tmp_path):
     np.testing.assert_allclose(again.table["S"], result.table["S"], rtol=1e-12)
     r = cli("pick", out, "--point", "0", "--out", tmp_path / "c.toml")
     assert r.code == 0, r.err
-    picked = mountopt.load_problem(tmp_path / "c.toml")
+    with pytest.warns(PlausibilityWarning, match="control character"):
+        picked = mountopt.load_problem(tmp_path / "c.toml")
     assert picked.mount_names == CSV_NAMES
     row = again.table.iloc[0]
     for i, name in enumerate(CSV_NAMES):

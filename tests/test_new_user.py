@@ -399,3 +399,17 @@ def test_a_bad_count_or_choice_names_its_flag(cli, tmp_path, monkeypatch, argv, 
     r = cli(*argv)
     assert r.code == 2 and r.err.strip() == f"mountopt: error: {message}", r.err
     assert not list(tmp_path.iterdir())  # refused before any file
+
+
+def test_a_control_character_in_a_name_is_named_once(cli, tmp_path):
+    text = mountopt.shipped_problems()["v6_diesel"].read_text()
+    path = tmp_path / "cr.toml"
+    path.write_text(
+        text.replace('name = "2"', 'name = "left\\rfront"').replace('name = "3"', 'name = "a\\tb"')
+    )
+    r = cli("analyze", path)
+    warned = [line for line in r.err.splitlines() if "warning" in line]
+    assert r.code == 0 and warned == [
+        f"mountopt: warning: {path}: mount name 'left\\rfront' holds a control character (and 1 "
+        "more name): a terminal's table garbles it, plots show it escaped"
+    ], r.err

@@ -19,6 +19,8 @@ The limits, and why:
   may ignore the note;
 * a band (:func:`band_notes`, for the commands that take one) within a factor 10 of some
   natural frequency: one far above them all is usually a speed typed as Hz;
+* names without control characters (a carriage return pasted into a mount's name garbles
+  a terminal's table; plots show it escaped): one note for the first such name;
 * radii of gyration against ``body.dimensions``: no body has a radius of gyration about an
   axis larger than the half-diagonal of its box across that axis (all the mass in the
   corners), and a machine whose radius is below a fifth of a uniform box's is not one body
@@ -90,7 +92,36 @@ def plausibility_notes(system: MountSystem) -> list[str]:
     notes += _sag_notes(system)
     notes += _axis_notes(system)
     notes += _gyration_notes(system)
+    notes += _name_notes(system)
     return notes
+
+
+def _name_notes(system: MountSystem) -> list[str]:
+    """The first name with a control character (``\\r``, ``\\t``), and how many more.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from mountopt import load_problem
+    >>> v6 = load_problem("v6_diesel")
+    >>> m = dataclasses.replace(v6.mounts[1], name="left\\rfront")
+    >>> [note] = _name_notes(dataclasses.replace(v6, mounts=(v6.mounts[0], m, *v6.mounts[2:])))
+    >>> print(note[:50])
+    mount name 'left\\rfront' holds a control character
+    """
+    named = [("problem name", system.name)]
+    named += [("mount name", m.name) for m in system.mounts]
+    named += [("load case name", c.name) for c in system.load_cases]
+    named += [("excitation name", e.name) for e in system.excitations]
+    bad = [(what, name) for what, name in named if not str(name).isprintable()]
+    if not bad:
+        return []
+    (what, name), more = bad[0], len(bad) - 1
+    also = f" (and {more} more name{'s' if more > 1 else ''})" if more else ""
+    return [
+        f"{what} {name!r} holds a control character{also}: a terminal's table garbles it, "
+        "plots show it escaped"
+    ]
 
 
 def _frequencies(system: MountSystem) -> np.ndarray:
