@@ -250,6 +250,8 @@ def test_single_free_motion_is_named():
          "--scale: unknown group 'positon'; did you mean 'position'?", "scales"),
         (["optimize", "v6_diesel", "--band", "9", "13.5", "--fix", "7.x"],
          "--fix '7.x': unknown mount '7'", "error: fix"),
+        (["analyze", "v6_diesel", "--criteria-module", "my mod"],
+         "--criteria-module: 'my mod' is not a module name", "trust_module"),
     ],
 )  # fmt: skip
 def test_cli_errors_name_flags_not_keywords(cli, argv, cli_text, api_words):

@@ -167,7 +167,7 @@ def load_user_modules(names: Sequence[str]) -> None:
     from mountopt.optimize.trust import trust_module
 
     for name in names:
-        trust_module(name)  # a bad name is a one-line error before any import
+        trust_module(name, what=USER_MODULE_FLAG)  # a bad name: one line, before any import
         try:
             importlib.import_module(name)
         except ModuleNotFoundError as exc:

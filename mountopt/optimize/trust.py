@@ -79,10 +79,11 @@ def check_trusted(module: object, what: str) -> None:
     )
 
 
-def trust_module(*names: str) -> None:
+def trust_module(*names: str, what: str = "trust_module") -> None:
     """Let data (a sweep's metadata, a problem's JSON) name criteria and variants from these
     modules (and their submodules). Importing them stays the caller's choice: this only
-    allows the names.
+    allows the names. ``what`` names the caller in the error for a name that is no module's
+    (the command line's ``--criteria-module``).
 
     Examples
     --------
@@ -92,7 +93,7 @@ def trust_module(*names: str) -> None:
     """
     for name in names:
         if _parts(name) is None:
-            raise DesignError(f"trust_module: {name!r} is not a module name (e.g. mypkg.criteria)")
+            raise DesignError(f"{what}: {name!r} is not a module name (e.g. mypkg.criteria)")
     for name in names:
         _TRUSTED.setdefault(name, None)
 
