@@ -640,6 +640,11 @@ def test_pick_refuses_a_corrupt_design_cell(small_sweep, cli):
     assert r.code == 2 and r.err.strip().endswith("a corrupt row (--force starts over)"), r.err
 
 
+def test_pick_of_a_point_not_in_the_table_names_the_table(small_sweep, cli):
+    r = cli("pick", small_sweep, "--point", "7", "--out", small_sweep.with_name("p.toml"))
+    assert r.err.strip() == f"mountopt: error: {small_sweep}: no point 7 (points 0..1)", r.err
+
+
 # --- 16. a --fix that names two things ---------------------------------------------------------
 def test_ambiguous_fix_is_refused(cli, tmp_path):
     from mountopt.model.design import DesignSpace

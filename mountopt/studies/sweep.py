@@ -145,8 +145,9 @@ class SweepResult:
         """The design of one row, as a system (write it with ``save_problem``)."""
         row = self.table.loc[self.table["point"] == point]
         if row.empty:
+            where = "this sweep" if self.path is None else str(self.path)
             raise DesignError(
-                f"no point {point} in this sweep "
+                f"{where}: no point {point} "
                 f"(points {self.table['point'].min()}..{self.table['point'].max()})"
             )
         return row_system(row.iloc[0], self.spec)
