@@ -390,6 +390,8 @@ def test_new_takes_the_box_and_the_crank_axis(tmp_path, cli):
         (["optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "reliability"],
          "no uncertainty: give --tolerance NAME=VALUE (stiffness=PCT position=LEN "
          "orientation=DEG) or --covariance FILE"),
+        (["plot", "v6_diesel", "--what", "mode", "--mode", "7", "--out", "m.png"],
+         "--mode must be 1..6, got 7"),
         (["report", "v6_diesel", "--out", "r.html", "--samples", "-1"],
          "--samples must be an integer >= 0, got -1"),  # 0 is none: was "positive", as a tuple
     ],

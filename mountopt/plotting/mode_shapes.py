@@ -57,9 +57,9 @@ def mode_motion(system: Any, mode: int) -> tuple[np.ndarray, float, Any]:
 
     result = analyze(system)
     if not 1 <= mode <= 6:
-        from mountopt.errors import DesignError
+        from mountopt.errors import DesignError, Keyword
 
-        raise DesignError(f"mode must be 1..6, got {mode}")
+        raise DesignError(Keyword("mode"), f" must be 1..6, got {mode}")
     u = result.mode_shapes[mode].to_numpy()
     pts = np.vstack([_corners(system), system.positions])
     disp = _displace(system, pts, u) - pts
