@@ -285,3 +285,15 @@ def test_an_existing_output_names_the_commands_flag(cli, tmp_path):
         r.code == 2
         and r.err.strip() == f"mountopt: error: {out}: exists; pass --force to replace it"
     )
+
+
+def test_a_frequency_table_in_an_eigen_redesign_names_the_flags_that_take_it(cli, tmp_path):
+    text = mountopt.shipped_problems()["v6_diesel_idle"].read_text()
+    table = "dynamic = { frequency_hz = [0.0, 20.0], stiffness = [[1, 1, 1], [1.5, 1.5, 1.5]] }"
+    path = tmp_path / "tabled.toml"
+    path.write_text(text.replace('name = "1"', f'name = "1"\n{table}', 1))
+    r = cli("optimize", path, "--band", "9", "13.5", "--variant", "clear-band",
+            "--robust-stiffness", "10")  # fmt: skip
+    assert r.code == 2 and len(r.err.strip().splitlines()) == 1, r.err
+    assert "which band clearance, --robust-stiffness (one stiffness matrix" in r.err, r.err
+    assert "--variant force with --max-size S redesigns it" in r.err, r.err

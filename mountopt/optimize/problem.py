@@ -390,13 +390,16 @@ class RedesignProblem:
             return
         on_modes = [c.name for c in self.criteria if c.reads_modes]
         if self.variant_impl.reads_modes or on_modes:
-            what = f"the {self.variant} variant" if not on_modes else ", ".join(on_modes)
+            what: list[object] = [f"the {self.variant} variant"]
+            if on_modes:
+                what = [p for n in on_modes for p in (", ", Keyword(n, criterion=True))][1:]
             raise DesignError(
                 f"mount {tabled[0]} has a frequency table (dynamic): its modes take the table "
-                f"at each mode's own frequency, which {what} (one stiffness matrix in the NLP) "
-                "cannot follow; --variant force with --max-size redesigns it on its forced "
-                "response, or drop the table to redesign on the static rates"
-            )
+                "at each mode's own frequency, which ", *what, " (one stiffness matrix in the "
+                "NLP) cannot follow; ", Keyword("variant", "'force'"), " with ",
+                Keyword("max_size", "..."), " redesigns it on its forced response, or drop the "
+                "table to redesign on the static rates",
+            )  # fmt: skip
 
     def _check_operating_point(self) -> None:
         """The operating point's case exists; what the NLP cannot take at an operating point
