@@ -250,6 +250,11 @@ def test_single_free_motion_is_named():
          "--scale: unknown group 'positon'; did you mean 'position'?", "scales"),
         (["optimize", "v6_diesel", "--band", "9", "13.5", "--fix", "7.x"],
          "--fix '7.x': unknown mount '7'", "error: fix"),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "reliability", "--catalogue",
+          "genset_parts", "--tolerance", "stiffness=5%"],
+         "(--variant price or --variant clear-band) and run --variant reliability", "variant="),
+        (["update", "v6_diesel", "--measured", "v6_diesel_table3", "--fit", "none"],
+         "name groups with --fit GROUP (rates", "fit=["),
         (["analyze", "v6_diesel", "--criteria-module", "my mod"],
          "--criteria-module: 'my mod' is not a module name", "trust_module"),
     ],
@@ -261,6 +266,7 @@ def test_cli_errors_name_flags_not_keywords(cli, argv, cli_text, api_words):
 
 
 def test_python_errors_name_keywords(tmp_path):
+    from mountopt.analysis import frequency_response
     from mountopt.errors import DesignError
     from mountopt.io.atomic import write_text_atomic
     from mountopt.optimize.problem import RedesignProblem
@@ -272,6 +278,12 @@ def test_python_errors_name_keywords(tmp_path):
         RedesignProblem(v6, constraints=[mountopt.criteria.RobustClearance(0.1)]).require_band()
     with pytest.raises(DesignError, match=r"^unknown curve_form 'spline'"):
         RedesignProblem(v6, (9.0, 13.5), curve_form="spline")
+    with pytest.raises(DesignError, match=r"name groups with fit=\[\.\.\.\] \(rates"):
+        mountopt.update(v6, "v6_diesel_table3", fit=())
+    idle = mountopt.shipped_problems()["v6_diesel_idle"].read_text()
+    no_range = mountopt.loads_problem(idle.replace("[operating]\nrpm = [600.0, 750.0]", ""))
+    with pytest.raises(DesignError, match=r"give rpm=\(lo, hi\) or frequency_hz=\(lo, hi\), or"):
+        frequency_response(no_range)
     (tmp_path / "out.toml").write_text("x")
     with pytest.raises(FileExistsError, match=r"exists; pass overwrite=True to replace it$"):
         write_text_atomic(tmp_path / "out.toml", "y")

@@ -61,7 +61,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mountopt.errors import DesignError, MountoptWarning, check_count, did_you_mean
+from mountopt.errors import DesignError, Keyword, MountoptWarning, check_count, did_you_mean
 from mountopt.model.dynamic_stiffness import (
     constant_rates,
     deflection_maps,
@@ -147,9 +147,9 @@ def operating_axis(
     op = system.operating
     if op is None:
         raise DesignError(
-            f"{system.name}: no range: give --rpm LO HI or --frequency LO HI, "
-            "or an [operating] table in the problem file"
-        )
+            f"{system.name}: no range: give ", Keyword("rpm", "(lo, hi)"), " or ",
+            Keyword("frequency_hz", "(lo, hi)"), ", or an [operating] table in the problem file",
+        )  # fmt: skip
     if op.rpm is not None:
         return "rpm", op.rpm
     return "frequency_hz", op.frequency_hz  # type: ignore[return-value]

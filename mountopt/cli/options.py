@@ -487,8 +487,9 @@ def cli_spelling(
             return _criterion_flag(keyword.name)
         flag = FLAG_NAMES.get(keyword.name, "--" + keyword.name.replace("_", "-"))
         value = _literal(keyword.value)
-        if isinstance(value, str | int | float) and not isinstance(value, bool):
-            flag += f" {value}"  # variant='price': --variant price
+        values = value if isinstance(value, list | tuple) else [value]
+        if values and all(isinstance(v, str | int | float) and v is not True for v in values):
+            flag += " " + " ".join(map(str, values))  # variant='price': --variant price
         elif keyword.value and value is not True:  # a placeholder: catalogue=..., band=(lo, hi)
             action = _flag_action(parser, keyword.command or command, flag)
             flag += "" if action is None or action.nargs == 0 else " " + _metavar(action)
@@ -500,15 +501,16 @@ def cli_spelling(
 
 
 def _literal(text: str) -> object:
-    """A keyword's value as Python reads it (``True``, ``'price'``); a placeholder
-    (``...``, ``(lo, hi)``) is ``None``."""
+    """A keyword's value as Python reads it (``True``, ``'price'``, ``['body']``); a
+    placeholder (``...``, ``(lo, hi)``, ``[...]``) is ``None``."""
     import ast
 
     try:
         value = ast.literal_eval(text)
     except (ValueError, SyntaxError):
         return None
-    return None if value is Ellipsis else value
+    seq = value if isinstance(value, list | tuple) else [value]
+    return None if any(v is Ellipsis for v in seq) else value
 
 
 def _criterion_flag(name: str) -> str:

@@ -319,9 +319,10 @@ class RedesignProblem:
         if type(variant).solve is not Variant.solve:
             raise DesignError(
                 f"the {variant.name} variant solves in its own way, which a catalogue search "
-                "does not run per node: choose the parts with another variant (--objective "
-                f"price, clear-band) and run --variant {variant.name} on the written design"
-            )
+                "does not run per node: choose the parts with another variant (",
+                Keyword("variant", "'price'"), " or ", Keyword("variant", "'clear-band'"),
+                ") and run ", Keyword("variant", repr(variant.name)), " on the written design",
+            )  # fmt: skip
 
     def _groups(self) -> tuple[str, ...]:
         """``vary`` with its default; with a catalogue, the rates (the parts') and the

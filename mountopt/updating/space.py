@@ -263,9 +263,9 @@ class FitSpace:
                 self.body_parts.append("inertia")
         if self.size == 0:
             raise DesignError(
-                "nothing to fit: name groups with --fit (rates, stiffness, orientation, "
-                "position, inertia) or mark an element fit = true"
-            )
+                "nothing to fit: name groups with ", Keyword("fit", "[...]"), " (rates, stiffness, "
+                "orientation, position, inertia) or mark an element fit = true",
+            )  # fmt: skip
         if system.has_curves:
             self._check_operating_point()
 
@@ -275,7 +275,8 @@ class FitSpace:
             raise DesignError(
                 "fit inertia: the body's mass, C.G. and inertia are not fitted on a system "
                 "with force-deflection curves (they move the operating point); fit rates, "
-                "stiffness, orientation or position, or --fix body"
+                "stiffness, orientation or position, or ",
+                Keyword("fix", "['body']"),
             )
         for m in self.system.mounts:
             if m.curve and m.support_stiffness is not None:
