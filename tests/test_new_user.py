@@ -220,7 +220,8 @@ def test_a_finished_writer_removes_its_lock_file(tmp_path):
     out, lock = tmp_path / "t.csv", tmp_path / "t.csv.lock"
     with exclusive_lock(out):
         assert lock.exists()
-        with pytest.raises(OutputLockedError), exclusive_lock(out):
+        second = pytest.raises(OutputLockedError, match=r"or choose another out=\.\.\.$")
+        with second, exclusive_lock(out):
             pass  # a second writer: refused, and it leaves the first one's file alone
         assert lock.exists()
     assert not lock.exists()
@@ -415,3 +416,12 @@ def test_a_control_character_in_a_name_is_named_once(cli, tmp_path):
         f"mountopt: warning: {path}: mount name 'left\\rfront' holds a control character (and 1 "
         "more name): a terminal's table garbles it, plots show it escaped"
     ], r.err
+
+
+def test_a_table_another_sweep_writes_names_the_flag(cli, tmp_path):
+    from mountopt.io.atomic import exclusive_lock
+
+    out = tmp_path / "t.csv"
+    with exclusive_lock(out):
+        r = cli("sweep", "v6_diesel", "--band", "9", "13.5", "--points", "2", "--out", out)
+    assert r.code == 2 and r.err.strip().endswith("or choose another --out FILE.csv"), r.err

@@ -42,7 +42,7 @@ def _names(path: Path, fd: int) -> bool:
     return (st.st_dev, st.st_ino) == (own.st_dev, own.st_ino)
 
 
-class OutputLockedError(FileExistsError):
+class OutputLockedError(OutputExistsError):
     """Another process is writing this output."""
 
 
@@ -191,7 +191,8 @@ def exclusive_lock(path: Path | str) -> Iterator[None]:
             os.close(fd)
             raise OutputLockedError(
                 f"{path}: another mountopt process (pid {holder}) is writing it; wait for it "
-                "to finish, or choose another --out"
+                "to finish, or choose another ",
+                Keyword("out", "..."),
             ) from None
         except BaseException:
             os.close(fd)
