@@ -425,3 +425,23 @@ def test_a_table_another_sweep_writes_names_the_flag(cli, tmp_path):
     with exclusive_lock(out):
         r = cli("sweep", "v6_diesel", "--band", "9", "13.5", "--points", "2", "--out", out)
     assert r.code == 2 and r.err.strip().endswith("or choose another --out FILE.csv"), r.err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["optimize", "v6_diesel", "--band", "9", "13.5", "--changes-csv", "out/"],
+        ["optimize", "v6_diesel", "--band", "9", "13.5", "--out", "out/"],
+        ["sweep", "v6_diesel", "--band", "9", "13.5", "--points", "2", "--out", "out/"],
+        ["update", "v6_diesel", "--measured", "v6_diesel_table3", "--out", "out/"],
+    ],
+)
+def test_an_output_named_as_a_folder_is_refused_not_written_as_a_file(
+    cli, tmp_path, monkeypatch, argv
+):
+    monkeypatch.chdir(tmp_path)  # Path("out/") is Path("out"): a file 'out' was written
+    r = cli(*argv)
+    assert r.code == 2 and r.err.strip() == (
+        "mountopt: error: out/: names a folder (a trailing /), not a file"
+    ), r.err
+    assert not list(tmp_path.iterdir())

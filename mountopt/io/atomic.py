@@ -25,7 +25,14 @@ from typing import Any
 
 from mountopt.errors import Keyword, OutputExistsError
 
-__all__ = ["OutputLockedError", "atomic_path", "exclusive_lock", "open_append", "write_text_atomic"]
+__all__ = [
+    "OutputLockedError",
+    "atomic_path",
+    "exclusive_lock",
+    "file_path",
+    "open_append",
+    "write_text_atomic",
+]
 
 
 #: Opens of a lock file that another process removes in between, before giving up.
@@ -68,6 +75,15 @@ def _check_target(path: Path, overwrite: bool) -> int:
     return 0o666 & ~_umask()  # a new user file follows the umask (mkstemp makes 0600)
 
 
+def file_path(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a Path; a name ending in a separator (``out/``) is a folder's, not a file's
+    (Path would drop the slash and write a file ``out``)."""
+    text = os.fspath(path)
+    if text.endswith(("/", os.sep)):
+        raise IsADirectoryError(errno.EISDIR, "names a folder (a trailing /), not a file", text)
+    return Path(path)
+
+
 def check_writable(path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
     """Fail now, before a long run, if ``path`` could not be written at its end.
 
@@ -75,7 +91,7 @@ def check_writable(path: str | os.PathLike[str], *, overwrite: bool = False) -> 
     in the folder (or its nearest existing parent), so permissions, read-only file systems
     and over-long names are found at once. OS errors name ``path``, not the probe.
     """
-    path = Path(path)
+    path = file_path(path)
     try:
         _check_target(path, overwrite)
         folder = path.parent
@@ -98,7 +114,7 @@ def atomic_path(path: str | os.PathLike[str], *, overwrite: bool = False) -> Ite
 
     For writers that want a file name (matplotlib's ``savefig``, animation writers).
     """
-    path = Path(path)
+    path = file_path(path)
     mode = _check_target(path, overwrite)
     folder = path.parent
     folder.mkdir(parents=True, exist_ok=True)

@@ -40,7 +40,7 @@ from mountopt.errors import (
     OutputExistsError,
     check_count,
 )
-from mountopt.io.atomic import exclusive_lock, write_text_atomic
+from mountopt.io.atomic import exclusive_lock, file_path, write_text_atomic
 from mountopt.model.system import MountSystem
 from mountopt.model.validate import check_band
 from mountopt.optimize.problem import RedesignProblem, band_needed, warn_ignored
@@ -302,7 +302,7 @@ def sweep(
         check_count(Keyword("points"), points, MAX_POINTS, POINTS_WHY)
     if grid is not None and not isinstance(grid, str | bytes):
         check_count("grid values", max(len(grid), 1), MAX_POINTS, POINTS_WHY)
-    run = _Run(None if out is None else Path(out), resume, force, jobs, executor, progress)
+    run = _Run(None if out is None else file_path(out), resume, force, jobs, executor, progress)
     if run.out is not None:  # a folder is never a table, --force or not: before any file
         for path in (run.out, run.meta_file):
             if path.is_dir():
