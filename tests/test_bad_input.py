@@ -255,6 +255,8 @@ def test_single_free_motion_is_named():
          "(--variant price or --variant clear-band) and run --variant reliability", "variant="),
         (["update", "v6_diesel", "--measured", "v6_diesel_table3", "--fit", "none"],
          "name groups with --fit GROUP (rates", "fit=["),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--catalogue", "genset_parts", "--same",
+          "1=9"], "--same '1=9': unknown mount '9'", "error: same"),
         (["analyze", "v6_diesel", "--criteria-module", "my mod"],
          "--criteria-module: 'my mod' is not a module name", "trust_module"),
     ],

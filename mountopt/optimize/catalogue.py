@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mountopt.errors import DesignError, did_you_mean
+from mountopt.errors import DesignError, Keyword, did_you_mean
 from mountopt.model.catalogue import Catalogue
 from mountopt.optimize.check import CheckedDesign
 from mountopt.optimize.criterion import CHECK_RTOL, Criterion, Row, row
@@ -66,17 +66,17 @@ def parse_same(items: Iterable[str], names: Sequence[str]) -> list[tuple[str, ..
     """``["1=2", "3=4"]`` as groups of mount names, each name known and in one group only."""
     groups: list[tuple[str, ...]] = []
     seen: dict[str, str] = {}
+    same = Keyword("same")
     for item in items:
-        if not isinstance(item, str):
-            raise DesignError(f"same: expected MOUNT=MOUNT (e.g. 1=2), got {item!r}")
-        parts = [p.strip() for p in item.split("=")]
+        parts = [p.strip() for p in item.split("=")] if isinstance(item, str) else []
         if len(parts) < 2 or not all(parts):
-            raise DesignError(f"same: expected MOUNT=MOUNT (e.g. 1=2), got {item!r}")
+            raise DesignError(same, f": expected MOUNT=MOUNT (e.g. 1=2), got {item!r}")
         for p in parts:
             if p not in names:
-                raise DesignError(f"same {item!r}: unknown mount {p!r}" + did_you_mean(p, names))
+                hint = did_you_mean(p, names)
+                raise DesignError(same, f" {item!r}: unknown mount {p!r}{hint}")
             if p in seen:
-                raise DesignError(f"same: mount {p} is in two groups ({seen[p]!r} and {item!r})")
+                raise DesignError(same, f": mount {p} is in two groups ({seen[p]!r} and {item!r})")
             seen[p] = item
         groups.append(tuple(dict.fromkeys(parts)))
     return groups
