@@ -250,3 +250,17 @@ def test_a_wrong_unit_in_a_measured_csv_is_one_line_naming_file_and_column(
     p.write_text(f"{header}\n{cells}\n{cells}\n")
     r = cli("update", "v6_diesel", "--measured", p)
     assert r.code == 2 and r.err.strip() == f"mountopt: error: {p}:1: {message}", r.err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["analyze", "v6_diesel", "--band", "9", "13.5", "--tolerance", "stifness=10%"],
+         "--tolerance: unknown name 'stifness'; did you mean 'stiffness'?"),
+        (["optimize", "v6_diesel", "--band", "9", "13.5", "--max-deflection", "zz=4mm"],
+         "--max-deflection: unknown name 'zz'; did you mean 'z'?"),
+    ],
+)  # fmt: skip
+def test_a_misspelt_name_with_a_unit_is_named_not_its_value(cli, argv, message):
+    r = cli(*argv)  # was: "expected a number, got '10%'", as if the unit were wrong
+    assert r.code == 2 and r.err.strip() == f"mountopt: error: {message}", r.err

@@ -28,7 +28,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from mountopt.errors import DesignError, PlausibilityWarning
+from mountopt.errors import DesignError, PlausibilityWarning, did_you_mean
 
 __all__ = [
     "Flag",
@@ -155,6 +155,9 @@ def parse_pairs(
             out[name] = float(value)
         except ValueError:
             kind = (kinds or {}).get(name)
+            if kind is None and kinds:  # a value with a unit, for a name it has no unit for
+                hint = did_you_mean(name, kinds)
+                raise DesignError(f"{option}: unknown name {name!r}{hint}") from None
             if kind is None:
                 raise DesignError(f"{option} {name}: expected a number, got {value!r}") from None
             from mountopt.io.units import parse_quantity
