@@ -393,6 +393,10 @@ def test_new_takes_the_box_and_the_crank_axis(tmp_path, cli):
          "orientation=DEG) or --covariance FILE"),
         (["plot", "v6_diesel", "--what", "mode", "--mode", "7", "--out", "m.png"],
          "--mode must be 1..6, got 7"),
+        (["optimize", "v6_diesel_idle", "--variant", "force", "--max-size", "1", "--measure", "rms"],
+         "unknown --measure 'rms'; did you mean 'rss'?"),
+        (["optimize", "v6_diesel_idle", "--variant", "force", "--max-size", "1", "--measure",
+          "mount:9"], "--measure mount:9: unknown mount '9'; valid choices: '1', '2', '3', '4'"),
         (["report", "v6_diesel", "--out", "r.html", "--samples", "-1"],
          "--samples must be an integer >= 0, got -1"),  # 0 is none: was "positive", as a tuple
     ],

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from mountopt.errors import DesignError, check_count, did_you_mean
+from mountopt.errors import DesignError, Keyword, check_count, did_you_mean
 from mountopt.model.assembly import mount_transform, rotation_matrix
 from mountopt.model.backend import CasadiOps
 from mountopt.model.dynamic_stiffness import deflection_maps, rate_tables, series
@@ -82,13 +82,11 @@ class ResponseSettings:
 
     def __post_init__(self) -> None:
         if self.measure not in MEASURES:
-            raise DesignError(
-                f"unknown force measure {self.measure!r}" + did_you_mean(self.measure, MEASURES)
-            )
+            hint = did_you_mean(self.measure, MEASURES)
+            raise DesignError("unknown ", Keyword("measure"), f" {self.measure!r}{hint}")
         if self.statistic not in STATISTICS:
-            raise DesignError(
-                f"unknown statistic {self.statistic!r}" + did_you_mean(self.statistic, STATISTICS)
-            )
+            hint = did_you_mean(self.statistic, STATISTICS)
+            raise DesignError("unknown ", Keyword("statistic"), f" {self.statistic!r}{hint}")
         if self.measure == "mount" and not self.mount:
             raise DesignError("the measure 'mount' needs the mount's name (e.g. mount:3)")
         if isinstance(self.points, bool) or not isinstance(self.points, int) or self.points < 2:
@@ -225,9 +223,10 @@ class ResponseBlock:
         space = ctx.space
         system: MountSystem = space.system
         if settings.mount is not None and settings.mount not in system.mount_names:
+            hint = did_you_mean(settings.mount, system.mount_names)
             raise DesignError(
-                f"unknown mount {settings.mount!r}"
-                + did_you_mean(settings.mount, system.mount_names)
+                Keyword("measure"),
+                f" mount:{settings.mount}: unknown mount {settings.mount!r}{hint}",
             )
         self.grid = grid = settings.values
         harm, _ = harmonics(system, settings.axis, grid, settings.excitation)
