@@ -280,7 +280,7 @@ def test_cli_update_without_fit_fits_the_marked_elements_only(cli, tmp_path):
         (("--measured", "nowhere.toml"), "nowhere.toml: No such file or directory"),
         (
             ("--measured", "v6_diesel_table3", "--fit", "ratez"),
-            "unknown fit group 'ratez'; did you mean 'rates'",
+            "--fit: unknown group 'ratez'; did you mean 'rates'",
         ),
         (
             ("--measured", "v6_diesel_table3", "--prior", "rates=-1"),
