@@ -53,8 +53,9 @@ class Keyword:
     name : str
         The keyword (``catalogue``), or with ``criterion`` a criterion's ``name``.
     value : str
-        How the API writes a value after ``=`` (``"..."`` any, ``"True"``); empty: the
-        option's name alone.
+        How the API writes a value after ``=``; empty: the option's name alone. The command
+        line shows a placeholder (``"..."``, ``"(lo, hi)"``) as the flag's metavar, a switch
+        (``"True"``) as the flag alone, a literal (``"'price'"``, ``"['body']"``) as values.
     command : str
         The function (and command) whose keyword it is, when a message may reach another
         one (a sweep table's ``force`` read by ``pick``).
