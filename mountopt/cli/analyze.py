@@ -309,17 +309,28 @@ def _equilibria(system, equilibria=None) -> list[str]:
     ]
 
 
+def tolerance_values(
+    args: argparse.Namespace, default: dict[str, float], *, warn: bool = False
+) -> dict[str, float]:
+    """``--tolerance`` as ``{kind: value}``, the stiffness as a fraction (``default``, in the
+    flag's own units, where none is given); ``warn``: a value in an unlikely unit warns."""
+    from mountopt.analysis.reliability import TOLERANCE_KINDS
+    from mountopt.cli.options import parse_pairs, warn_unlikely_pairs
+
+    values = parse_pairs(args.tolerance, "--tolerance", TOLERANCE_KINDS) or dict(default)
+    if warn:
+        warn_unlikely_pairs("--tolerance", values, TOLERANCE_KINDS)
+    if "stiffness" in values:
+        values["stiffness"] /= 100.0
+    return values
+
+
 def tolerances_from_args(args: argparse.Namespace):
     """``--tolerance`` and ``--distribution`` as
     :class:`~mountopt.analysis.montecarlo.Tolerances`."""
     from mountopt.analysis.montecarlo import Tolerances
-    from mountopt.analysis.reliability import TOLERANCE_KINDS
-    from mountopt.cli.options import parse_pairs, warn_unlikely_pairs
 
-    values = parse_pairs(args.tolerance, "--tolerance", TOLERANCE_KINDS) or {"stiffness": 15.0}
-    warn_unlikely_pairs("--tolerance", values, TOLERANCE_KINDS)
-    if "stiffness" in values:
-        values["stiffness"] /= 100.0
+    values = tolerance_values(args, {"stiffness": 15.0}, warn=True)
     return Tolerances.from_mapping({**values, "distribution": args.distribution})
 
 
@@ -327,12 +338,7 @@ def reliability_check(args: argparse.Namespace, system, band):
     """``--correlation``/``--covariance``: the probability of clearing the band under every
     uncertainty given (the tolerances as given, none by default), by the Monte Carlo that
     verifies a reliability redesign; None without either option."""
-    from mountopt.analysis.reliability import (
-        TOLERANCE_KINDS,
-        ModelCovariance,
-        Uncertainty,
-        verify_reliability,
-    )
+    from mountopt.analysis.reliability import ModelCovariance, Uncertainty, verify_reliability
     from mountopt.cli.options import parse_pairs
     from mountopt.errors import DesignError
 
@@ -344,9 +350,7 @@ def reliability_check(args: argparse.Namespace, system, band):
         )
     if not args.samples:
         raise DesignError("--correlation and --covariance need draws: --samples N, not 0")
-    tol = parse_pairs(args.tolerance, "--tolerance", TOLERANCE_KINDS) or {}
-    if "stiffness" in tol:
-        tol["stiffness"] /= 100.0
+    tol = tolerance_values(args, {})  # as given: none by default (the Monte Carlo warned)
     corr = parse_pairs(args.correlation, "--correlation") or {}
     cov = None if args.covariance is None else ModelCovariance.from_file(args.covariance)
     uncertainty = Uncertainty.from_dict(
