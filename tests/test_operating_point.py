@@ -341,6 +341,24 @@ def test_a_curve_is_the_pchip_inside_and_straight_outside():
     )
 
 
+@given(curves(), st.lists(st.floats(-0.03, 0.03), min_size=1, max_size=8), st.floats(0.1, 10))
+def test_one_point_values_are_the_arrays_values(table, points, factor):
+    # the equilibrium's scalar path (one look-up, Python floats) gives what the array
+    # methods give, to the bit, also on a scaled curve (its pieces are the original's scaled)
+    try:
+        curve = ForceDeflection(*table)
+    except InvalidSystemError:  # a table flat at the origin: refused (tested elsewhere)
+        assume(False)
+    for c in (curve, curve.scaled(factor)):
+        for d in [*points, *c.deflection]:
+            f, k, e = c.values_at(d)
+            assert (f, k, e) == (
+                float(c.force_at(d)),
+                float(c.tangent_at(d)),
+                float(c.energy_at(d)),
+            )
+
+
 def test_the_casadi_forms_against_the_pchip():
     import casadi as ca
 

@@ -128,9 +128,7 @@ class ForceLaws:
                     continue
                 if series[i, a]:
                     u[i, a] = self._rubber(i, a, float(d[i, a]))
-                k_rubber[i, a] = float(curve.tangent_at(u[i, a]))
-                force[i, a] = float(curve.force_at(u[i, a]))
-                energy[i, a] = float(curve.energy_at(u[i, a]))
+                force[i, a], k_rubber[i, a], energy[i, a] = curve.values_at(u[i, a])
         tangent = k_rubber.copy()
         if series.any():
             s = np.where(series, self.supports, 1.0)

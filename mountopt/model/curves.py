@@ -39,6 +39,7 @@ knots, which IPOPT's line search steps across.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from collections.abc import Sequence
@@ -243,6 +244,47 @@ class ForceDeflection:
         below = e[0] + y[0] * tb + p["m0"] * tb**2 / 2
         above = e[-1] + y[-1] * ta + p["mn"] * ta**2 / 2
         return np.where(d < x[0], below, np.where(d > x[-1], above, inside))
+
+    def values_at(self, d: float) -> tuple[float, float, float]:
+        """The force (N), tangent rate (N/m) and strain energy (J) at one deflection ``d``
+        (m), as :meth:`force_at`, :meth:`tangent_at` and :meth:`energy_at` give them, from
+        one look-up of the piece in Python floats (an equilibrium's Newton asks per axis
+        and iteration; numpy's scalar calls were most of its time).
+
+        Examples
+        --------
+        >>> c = ForceDeflection((-0.01, 0.0, 0.01), (-900.0, 0.0, 1100.0))
+        >>> f, k, e = c.values_at(0.004)
+        >>> bool(f == c.force_at(0.004) and k == c.tangent_at(0.004) and e == c.energy_at(0.004))
+        True
+        """
+        fast = self.__dict__.get("_fast")
+        if fast is None:
+            p = self._pieces
+            fast = (
+                p["x"].tolist(),
+                [tuple(col) for col in p["c"].T.tolist()],
+                p["energy"].tolist(),
+                p["y"].tolist(),
+                float(p["m0"]),
+                float(p["mn"]),
+            )
+            object.__setattr__(self, "_fast", fast)
+        x, c, e, y, m0, mn = fast
+        d = float(d)
+        if d < x[0]:
+            tb = d - x[0]
+            return y[0] + m0 * tb, m0, e[0] + y[0] * tb + m0 * tb**2 / 2
+        if d > x[-1]:
+            ta = d - x[-1]
+            return y[-1] + mn * ta, mn, e[-1] + y[-1] * ta + mn * ta**2 / 2
+        i = min(max(bisect.bisect_right(x, d) - 1, 0), len(x) - 2)
+        t = d - x[i]
+        c0, c1, c2, c3 = c[i]
+        force = ((c0 * t + c1) * t + c2) * t + c3
+        tangent = (3 * c0 * t + 2 * c1) * t + c2
+        energy = e[i] + (((c0 / 4 * t + c1 / 3) * t + c2 / 2) * t + c3) * t
+        return force, tangent, energy
 
     def beyond(self, d: Any) -> np.ndarray:
         """-1 below the first point, +1 above the last, 0 inside the table."""

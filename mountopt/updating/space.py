@@ -536,10 +536,28 @@ class FitSpace:
 
     def equilibrium(self, theta: np.ndarray) -> np.ndarray:
         """The C.G. displacement at the operating point of the model at ``theta`` (Newton on
-        the exact curves)."""
-        from mountopt.analysis.static import static_deflection
+        the exact curves, to the analysis' tolerance).
 
-        return static_deflection(self.system_at(theta), case=self.case).displacement
+        Newton starts from the last equilibrium found (a fit asks at nearby ``theta`` one
+        evaluation after another: 1-2 iterations instead of 4-5), and from the linear
+        model's deflection, as the analysis does, if that start fails."""
+        from mountopt.analysis.equilibrium import solve_equilibrium
+        from mountopt.errors import NoEquilibriumError
+
+        system = self.system_at(theta)
+        load = system.static_loads()[self.case]
+        last = self.__dict__.get("_last_equilibrium")
+        if last is not None:
+            try:
+                x = solve_equilibrium(system, load, self.case, start=last).displacement
+            except NoEquilibriumError:
+                x = None
+            if x is not None:
+                self._last_equilibrium = x
+                return x
+        x = solve_equilibrium(system, load, self.case).displacement
+        self._last_equilibrium = x
+        return x
 
     def _values(self, th: Any, d: Mapping[str, Any]) -> Any:
         """Every reported parameter's value (its unit) as an expression of ``theta``."""
