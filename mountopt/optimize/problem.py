@@ -662,7 +662,18 @@ class RedesignProblem:
         return cls.from_dict(json.loads(text))
 
     def structure(self) -> dict[str, Any]:
-        """What the NLP build depends on (not the band, weights, margin, limits, bounds)."""
+        """What the NLP build depends on (not the band, weights, margin, limits, bounds).
+
+        Computed once per problem (it is frozen; the system's text is most of the cost, and
+        every start of a multistart asks whether its build serves it): a fresh dict each
+        call, for callers that pop from it."""
+        cached = self.__dict__.get("_structure")
+        if cached is None:
+            cached = self._structure_of()
+            object.__setattr__(self, "_structure", cached)
+        return dict(cached)
+
+    def _structure_of(self) -> dict[str, Any]:
         d = self.to_dict()
         for k in (
             "band",
