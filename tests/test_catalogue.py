@@ -456,16 +456,6 @@ def test_a_variant_with_a_solve_of_its_own_is_refused_with_a_catalogue(v6, v6_pa
     assert message.startswith("the reliability variant solves in its own way")
 
 
-def test_mounts_with_curves_are_refused_with_a_catalogue():
-    """A part is three linear rates; a mount with a force-deflection curve: one line."""
-    progressive = mountopt.load_problem("transverse_progressive")
-    parts = synthetic_catalogue(progressive, 8, seed=1)
-    with pytest.raises(DesignError) as info:
-        RedesignProblem(progressive, None, catalogue=parts)
-    assert "\n" not in str(info.value)
-    assert str(info.value).startswith("mount engine has a force-deflection curve")
-
-
 def test_the_web_app_offers_no_variant_that_needs_a_catalogue():
     """The page has no catalogue to give: it offers every registered variant but price."""
     from mountopt.app.redesign import variants

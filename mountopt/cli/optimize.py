@@ -222,6 +222,14 @@ def format_result(result) -> str:
             table(travel_comparison(result.initial, result.final), 2),
         ]
     stats = result.stats
+    search = result.facts.extra.get("catalogue") if result.facts is not None else None
+    if search and search.get("exact"):
+        out.append(
+            f"\nno NLP: {search['exact']['evaluated']:,} combinations evaluated exactly in "
+            f"{stats.solve_time_s:.2f} s (all {stats.total_time_s:.2f} s); frequency check "
+            f"(a second eigensolve) error {result.design.frequency_check_error_hz:.1e} Hz"
+        )
+        return "\n".join(out)
     out.append(
         f"\n{stats.n_starts} starts, {stats.n_success} succeeded; best start {stats.best_start}: "
         f"{stats.iterations} IPOPT iterations, {1e3 * stats.solve_time_s:.1f} ms "

@@ -25,9 +25,28 @@ A TOML catalogue has the same columns as keys of ``[[parts]]`` tables, with an o
     fore_aft = 60.0
     price = 18.4
 
+A part of a TOML catalogue may carry a force-deflection curve per axis, the same schema as
+a problem file's mount curve (:mod:`mountopt.model.curves`: strictly increasing, through the
+origin), in m and N or the catalogue's ``[units]`` (``length``, ``force``)::
+
+    [[parts]]
+    part = "HP-150"
+    lateral = 40.0
+    fore_aft = 40.0
+    [parts.curve.compression]
+    deflection = [-4.0, 0.0, 4.0, 8.0, 11.0]     # mm with length = "mm"
+    force = [-600.0, 0.0, 600.0, 1800.0, 4000.0]
+
+On a curve axis the rate may be left out: it is the curve's tangent rate at the origin (a
+rate given there that differs is replaced, with a warning, as in a problem file). A CSV or
+Excel catalogue has no curves: a ``curve`` column is refused, pointing to the TOML form (a
+table cell is no place for two arrays, and one file per catalogue keeps a part's data
+together).
+
 A bad cell or key is one line naming the file, the row (or line) and the column (or key),
-e.g. ``parts.csv:4: price [EUR]: expected a number, got 'n/a'``. Files are data: read with
-csv and tomllib readers, never evaluated.
+e.g. ``parts.csv:4: price [EUR]: expected a number, got 'n/a'``, or for a curve
+``parts.toml:12: parts[2].curve.compression.force: must be strictly increasing ...``. Files
+are data: read with csv and tomllib readers, never evaluated.
 """
 
 from __future__ import annotations
@@ -53,10 +72,12 @@ __all__ = [
     "shipped_catalogues",
 ]
 
-#: The unit kinds a catalogue may use: a problem file's, and forces (the rated load).
+#: The unit kinds a catalogue may use: a problem file's stiffness, forces (the rated load,
+#: curves) and lengths (curves' deflections).
 CATALOGUE_KINDS: dict[str, tuple[str, str]] = {
     "stiffness": UNIT_KEYS["stiffness"],
     "force": ("N", "a force, e.g. 'N' or 'kN'"),
+    "length": UNIT_KEYS["length"],
 }
 #: Column (and TOML key) -> its unit kind, or None.
 COLUMNS: dict[str, str | None] = {
@@ -81,13 +102,19 @@ SUFFIXES = (".csv", ".txt", ".xlsx", ".xlsm", ".toml")
 _TOML_TOP = ("name", "source", "currency", "units", "parts")
 
 
+#: The folder, beside the problems, of TOML catalogues (a TOML file among the problems is one).
+CATALOGUE_DIR = "catalogues"
+
+
 def shipped_catalogues() -> dict[str, Path]:
-    """Catalogues shipped with mountopt or in ``MOUNTOPT_PROBLEM_PATH``, ``{name: path}``."""
+    """Catalogues shipped with mountopt or in ``MOUNTOPT_PROBLEM_PATH``, ``{name: path}``:
+    CSV and Excel files among the problems, and TOML ones in their ``catalogues`` folder."""
     found: dict[str, Path] = {}
     for d in problem_dirs():
-        for suffix in (".csv", ".xlsx"):
-            for p in sorted(d.glob(f"*{suffix}")):
-                found.setdefault(p.stem, p)
+        for folder, suffixes in ((d, (".csv", ".xlsx")), (d / CATALOGUE_DIR, SUFFIXES)):
+            for suffix in suffixes:
+                for p in sorted(folder.glob(f"*{suffix}")):
+                    found.setdefault(p.stem, p)
     return dict(sorted(found.items()))
 
 
@@ -148,6 +175,15 @@ def read_catalogue(source: str | os.PathLike[str]) -> Catalogue:
     if suffix == ".toml":
         return _from_toml(path, data)
     frame = read_frame(path, data, what="a catalogue")
+    for header in frame.columns:
+        if str(header).strip().lower().startswith("curve"):
+            raise ProblemFileError(
+                path,
+                str(header),
+                "a CSV or Excel catalogue has no curves: give parts with force-deflection "
+                "curves in a TOML catalogue ([[parts]] with [parts.curve.compression] "
+                "deflection = [...], force = [...])",
+            )
     table = read_rows(
         path,
         frame,
@@ -192,7 +228,7 @@ def _part(values: Mapping[str, Any]) -> Part:
         "name": values.get("part", ""),
         "stiffness": [values[a] for a in MOUNT_AXES],
     }
-    for key in ("loss_factor", "price", "max_load"):
+    for key in ("loss_factor", "price", "max_load", "curve"):
         if key in values:
             fields[key] = values[key]
     return Part(**fields)
@@ -208,6 +244,29 @@ def _catalogue(
         index = exc.key.partition("[")[2].partition("]")[0]
         line = where(int(index)) if index else None
         raise ProblemFileError(path, "part", exc.message, line) from None
+
+
+def _curve(value: Any, where: str, factors: Mapping[str, float], error: Any) -> dict[str, Any]:
+    """A part's curves, read as a problem file's mount curves are (the same schema, units
+    and validation: :data:`mountopt.io.schema.CURVES`)."""
+    from mountopt.io.schema import CURVES
+
+    try:
+        return CURVES.read(CURVES.convert(value, factors), where)
+    except InvalidSystemError as exc:
+        raise error(exc.key, exc.message) from None
+
+
+def _curve_rates(values: dict[str, Any], where: str) -> None:
+    """On a curve axis the rate is the curve's at the origin: filled in where left out, and
+    a given rate that differs is replaced with a warning (as a problem file's mount)."""
+    curve = values.get("curve")
+    if not curve:
+        return
+    from mountopt.io.schema import curve_rate
+
+    for axis, c in curve.items():
+        values[axis] = curve_rate(f"{where}.{axis}: the rate", c, values.get(axis))
 
 
 def _from_toml(path: Path, data: bytes) -> Catalogue:
@@ -255,6 +314,9 @@ def _from_toml(path: Path, data: bytes) -> Catalogue:
             raise error(where, "expected a table ([[parts]])")
         values: dict[str, Any] = {}
         for key, value in table.items():
+            if key == "curve":
+                values["curve"] = _curve(value, f"{where}.curve", factors, error)
+                continue
             name = _ALIASES.get(key, key)
             if name not in COLUMNS:
                 raise error(f"{where}.{key}", "unknown key" + did_you_mean(key, COLUMNS))
@@ -262,9 +324,13 @@ def _from_toml(path: Path, data: bytes) -> Catalogue:
             if kind is not None and isinstance(value, int | float) and not isinstance(value, bool):
                 value = value * factors.get(kind, 1.0)
             values[name] = value
+        _curve_rates(values, f"{path}: {where}")
         for key in _REQUIRED:
             if key not in values:
-                raise error(f"{where}.{key}", "missing key")
+                missing = "missing key"
+                if key in MOUNT_AXES and values.get("curve"):
+                    missing += f" (or a curve, [{where}.curve.{key}])"
+                raise error(f"{where}.{key}", missing)
         if not isinstance(values["part"], str):
             raise error(f"{where}.part", f"expected a string, got {values['part']!r}")
         try:

@@ -42,6 +42,7 @@ __all__ = [
     "Key",
     "Reference",
     "Table",
+    "curve_rate",
     "read_problem",
     "string",
     "write_problem",
@@ -482,22 +483,34 @@ def _curve_rates(fields: dict[str, Any], where: str) -> None:
     for i, axis in enumerate(MOUNT_AXES):
         if axis not in curve:
             continue
-        k = curve[axis].origin_rate
-        given = rates[i]
-        number_given = isinstance(given, int | float) and not isinstance(given, bool)
-        if number_given and not math.isclose(given, k, rel_tol=1e-6):
-            import warnings
-
-            from mountopt.errors import PlausibilityWarning
-
-            warnings.warn(
-                f"{where}.stiffness: the {axis} rate is its curve's, {k:,.6g} N/m at the "
-                f"origin, not the {given:,.6g} N/m given (the curve replaces it)",
-                PlausibilityWarning,
-                stacklevel=2,
-            )
-        rates[i] = k
+        rates[i] = curve_rate(f"{where}.stiffness: the {axis} rate", curve[axis], rates[i])
     fields["stiffness"] = rates
+
+
+def curve_rate(label: str, curve: ForceDeflection, given: Any) -> float:
+    """The rate of a curve axis: the curve's tangent at the origin, whatever ``given`` says
+    (a :class:`~mountopt.errors.PlausibilityWarning` starting with ``label`` where a number
+    given differs; problem-file mounts and catalogue parts alike).
+
+    Examples
+    --------
+    >>> curve_rate("x", ForceDeflection((0.0, 0.01), (0.0, 2000.0)), None)
+    200000.0
+    """
+    k = curve.origin_rate
+    number_given = isinstance(given, int | float) and not isinstance(given, bool)
+    if number_given and not math.isclose(given, k, rel_tol=1e-6):
+        import warnings
+
+        from mountopt.errors import PlausibilityWarning
+
+        warnings.warn(
+            f"{label} is its curve's, {k:,.6g} N/m at the origin, not the {given:,.6g} N/m "
+            "given (the curve replaces it)",
+            PlausibilityWarning,
+            stacklevel=3,
+        )
+    return k
 
 
 @dataclass(frozen=True)

@@ -3,12 +3,12 @@
 A :class:`Part` is what a data sheet gives for one mount: its three principal rates
 (compression, lateral, fore/aft, N/m, along the same local axes as a
 :class:`~mountopt.model.system.Mount`), and optionally its loss factor, its price and its
-rated static load along compression (N). A :class:`Catalogue` is a list of parts with unique
-names. Choosing parts for a system's mounts is :mod:`mountopt.optimize.catalogue`'s; reading
-a catalogue file is :mod:`mountopt.io.catalogue`'s.
-
-A nonlinear force-deflection curve per part belongs here when the operating-point issue
-lands: one more optional field of :class:`Part` (and one column or key of the file).
+rated static load along compression (N), and per axis an optional force-deflection curve
+(:class:`~mountopt.model.curves.ForceDeflection`, as a problem file's mount has): on a curve
+axis the part's rate is the curve's tangent rate at the origin, and a mount given the part
+takes the part's curve. A :class:`Catalogue` is a list of parts with unique names. Choosing
+parts for a system's mounts is :mod:`mountopt.optimize.catalogue`'s; reading a catalogue file
+is :mod:`mountopt.io.catalogue`'s.
 
 Examples
 --------
@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from mountopt.errors import InvalidSystemError, did_you_mean
+from mountopt.model.curves import ForceDeflection
 from mountopt.model.system import MOUNT_AXES
 from mountopt.model.validate import number as _number
 from mountopt.model.validate import vector as _vector
@@ -54,6 +55,16 @@ class Part:
     max_load : float, optional
         Rated static load along compression, N: the chosen part's mount must carry at most
         this under the weight.
+    curve : mapping, optional
+        Per axis (``compression``, ``lateral``, ``fore_aft``), the part's force-deflection
+        curve. On such an axis ``stiffness`` is the curve's tangent rate at the origin (the
+        value given there is replaced by it).
+
+    Examples
+    --------
+    >>> c = ForceDeflection((-0.004, 0.0, 0.004, 0.008), (-600.0, 0.0, 600.0, 1800.0))
+    >>> Part("HP-1", (1.0, 4e4, 4e4), curve={"compression": c}).stiffness[0]
+    150000.0
     """
 
     name: str
@@ -61,12 +72,20 @@ class Part:
     loss_factor: Vector3 | None = None
     price: float | None = None
     max_load: float | None = None
+    curve: Mapping[str, ForceDeflection] | None = field(default=None, hash=False)
 
     def __post_init__(self) -> None:
         key = "part"  # a file reader rewrites this to its row or key
         if not isinstance(self.name, str) or not self.name.strip():
             raise InvalidSystemError(f"{key}.part", f"expected a non-empty name, got {self.name!r}")
         rates = _vector(f"{key}.stiffness", self.stiffness)
+        curve = _checked_curve(f"{key}.curve", self.curve)
+        if curve is not None:
+            object.__setattr__(self, "curve", curve)
+            rates = tuple(
+                curve[a].origin_rate if a in curve else k
+                for a, k in zip(MOUNT_AXES, rates, strict=True)
+            )
         for axis, k in zip(MOUNT_AXES, rates, strict=True):
             if not k > 0 or not math.isfinite(k):
                 raise InvalidSystemError(f"{key}.{axis}", f"must be a positive rate, got {k:g}")
@@ -97,7 +116,45 @@ class Part:
         for name in ("price", "max_load"):
             if getattr(self, name) is not None:
                 out[name] = getattr(self, name)
+        if self.curve is not None:
+            out["curve"] = {
+                a: {"deflection": list(c.deflection), "force": list(c.force)}
+                for a, c in self.curve.items()
+            }
         return out
+
+
+def _checked_curve(key: str, curve: Mapping[str, Any] | None) -> dict[str, ForceDeflection] | None:
+    """A part's curves by axis, in axis order (plain ``{deflection, force}`` data is built)."""
+    if curve is None:
+        return None
+    if not isinstance(curve, Mapping) or not curve:
+        raise InvalidSystemError(
+            key, "expected a table of axes, e.g. { compression = { deflection = [...], ... } }"
+        )
+    for axis in curve:
+        if axis not in MOUNT_AXES:
+            raise InvalidSystemError(
+                f"{key}.{axis}", "unknown axis" + did_you_mean(axis, MOUNT_AXES)
+            )
+    out = {}
+    for axis in MOUNT_AXES:
+        if axis not in curve:
+            continue
+        c = curve[axis]
+        if isinstance(c, Mapping):
+            try:
+                c = ForceDeflection(**dict(c))
+            except TypeError as exc:
+                raise InvalidSystemError(f"{key}.{axis}", str(exc)) from None
+            except InvalidSystemError as exc:
+                raise InvalidSystemError(
+                    f"{key}.{axis}" + exc.key[len("curve") :], exc.message
+                ) from None
+        if not isinstance(c, ForceDeflection):
+            raise InvalidSystemError(f"{key}.{axis}", "expected a ForceDeflection")
+        out[axis] = c
+    return out
 
 
 @dataclass(frozen=True)
@@ -156,6 +213,11 @@ class Catalogue:
     @property
     def has_prices(self) -> bool:
         return all(p.price is not None for p in self.parts)
+
+    @property
+    def has_curves(self) -> bool:
+        """Whether a part has a force-deflection curve."""
+        return any(p.curve for p in self.parts)
 
     def index(self, name: str) -> int:
         """The position of part ``name`` (a one-line error with a suggestion otherwise)."""

@@ -9,7 +9,9 @@ each a rate times a fixed matrix (a support in series, ``k s / (k + s)``, is inc
 ``k`` too), so ``K(lower) <= K(E) <= K(upper)`` in the Loewner order and, by Courant-Fischer,
 each sorted eigenvalue of ``K u = lambda M u`` is non-decreasing in every rate: the k-th
 frequency of every design in the box lies between the k-th frequencies of its two extreme
-corners. With the geometry free this does not hold and the frequencies are not given.
+corners. With the geometry free this does not hold and the frequencies are not given; nor
+with force-deflection curves (a part's or a mount's): each design has its own equilibrium, and
+its modes are at the tangent rates there, which a box's corners do not bound.
 
 The hooks that read a box are :meth:`Criterion.infeasible_within
 <mountopt.optimize.criterion.Criterion.infeasible_within>` and :meth:`Variant.objective_bound
@@ -42,7 +44,7 @@ class DesignBox:
         The normalised changes' bounds.
     f_lower, f_upper : ndarray ``(B, 6)`` or None
         Bounds on each sorted natural frequency (Hz) of every design in the box; None where
-        they are not known (the geometry free).
+        they are not known (the geometry free, or force-deflection curves).
     price : ndarray ``(B,)`` or None
         The least total price of the catalogue parts the box allows (None without prices).
     """

@@ -22,6 +22,16 @@ is within ``gap`` of the lowest bound left (or at ``max_nodes``). Two kinds of b
     a local solver and these NLPs are not convex: the relaxation's value is a bound only if
     it is the relaxation's global optimum, and "no feasible start" proves nothing.
 
+*exact leaves* (force-deflection curves: :mod:`mountopt.optimize.curve_parts`)
+    With curves (a part's or a mount's) each choice of parts moves the equilibrium, so the
+    corner frequencies bound nothing and no node is proven infeasible by them; the bounds
+    left are those that need no physics (the least price, the least change over the box, a
+    size limit), and each leaf is evaluated exactly (Newton equilibrium with its residual,
+    eigh at the operating point, every criterion's numpy check), without an NLP. With the
+    geometry fixed that is still a proof (``proven``); with continuous groups it is refused
+    (:class:`~mountopt.optimize.problem.RedesignProblem`: every combination would need its
+    own NLP over the geometry with that part's curves).
+
 With the geometry fixed and a variant that bounds its objective (price, clear-band,
 penalty) the search uses proven bounds only: its answer is the optimum over the
 catalogue, to the gap (the certificate ``proven``). With continuous groups (positions,
@@ -50,9 +60,11 @@ from mountopt.model import eigen
 from mountopt.model.assembly import mount_deflections
 from mountopt.optimize import status as st
 from mountopt.optimize.box import FREQUENCY_BOUND_RTOL, DesignBox
+from mountopt.optimize.curve_parts import METHOD, LeafEvaluator
 
 if TYPE_CHECKING:
     from mountopt.optimize.catalogue import CatalogueLayout
+    from mountopt.optimize.curve_parts import LeafCheck
     from mountopt.optimize.options import SolverOptions
     from mountopt.optimize.problem import RedesignProblem
     from mountopt.optimize.result import OptimizationResult
@@ -81,6 +93,9 @@ VALUE_RTOL = 1e-9
 ROOT_KEY = 0
 #: What a search's gap rests on: proven bounds only, or NLP relaxations too.
 CERTIFICATES = ("proven", "relaxation")
+#: Combinations up to which a curve-part answer is checked by evaluating every one exactly
+#: (Newton and eigh each: about 9 ms here on a loaded machine, so about 9 s at this limit).
+CURVE_ENUMERATION_LIMIT = 1000
 
 
 def _tolerance(value: float, gap: float) -> float:
@@ -140,6 +155,9 @@ class SearchFacts:
     currency: str = ""
     #: the gap the search was asked to reach (``SolverOptions.gap``)
     gap_asked: float = 0.0
+    #: with curve parts: the exact leaves' tally (evaluated, largest equilibrium residual,
+    #: how many had no equilibrium, the operating point)
+    exact: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -283,7 +301,13 @@ class _Search:
         self.seed = 0 if options.seed is None else int(options.seed)
         self.starts = int(options.starts)
         self.fixed = self.layout.fixed_geometry
-        self.fast = _FixedGeometry(self.layout) if self.fixed else None
+        self.nonlinear = self.layout.nonlinear
+        # with curves no frequency bound holds: no fast corner solves, exact leaves instead
+        self.fast = _FixedGeometry(self.layout) if self.fixed and not self.nonlinear else None
+        self.exact: LeafEvaluator | None = None
+        if self.nonlinear:
+            self.exact = LeafEvaluator(problem, problem.parameter_values())
+        self.checked: dict[tuple[int, ...], LeafCheck] = {}  # exact leaves that passed
         self._sets: dict[tuple[int, tuple[int, ...]], _PartSet] = {}
         self._base = np.asarray(self.space.system.rates, dtype=float)
         self.criteria = problem.criteria
@@ -349,12 +373,16 @@ class _Search:
         criteria that can say (band, frequency range, size limit, the parts' rated loads)
         and its objective where the variant can say; and their designs."""
         E = self.layout.changes_batch(combos)
-        rates = self.fast.rates_of(combos)
-        f = self.fast.frequencies(rates)
         prices = None
         if self.layout.catalogue.has_prices:
             sizes = np.array([len(g) for g in self.layout.groups])
             prices = (self.layout.catalogue.prices[combos] * sizes).sum(axis=1)
+        if self.fast is None:  # curve parts: what needs no physics (the exact leaf does)
+            box = DesignBox(E, E, None, None, prices)
+            bound = self.variant.objective_bound(self.problem, box)
+            return ~self.proven_infeasible(box), np.asarray(bound, dtype=float), E
+        rates = self.fast.rates_of(combos)
+        f = self.fast.frequencies(rates)
         box = DesignBox(E, E, f, f, prices)
         ok = ~self.proven_infeasible(box)
         if np.isfinite(self._loads).any():
@@ -400,6 +428,20 @@ class _Search:
         ok = [c for c in checked if c.status in st.SUCCESS_STATUSES]
         return min(ok, key=lambda c: c.objective) if ok else None
 
+    def confirm(
+        self, combo: tuple[int, ...], E: np.ndarray, key: int
+    ) -> tuple[float, np.ndarray] | None:
+        """A combination's own value and design where it meets every criterion: the NLP at
+        the fixed design and its check, or with curve parts the exact evaluation."""
+        if self.exact is None:
+            c = self.relax(tuple((p,) for p in combo), E, key)
+            return None if c is None else (float(c.objective), np.array(c.raw.E))
+        leaf = self.exact(combo)
+        if not leaf.ok:
+            return None
+        self.checked[leaf.combo] = leaf
+        return leaf.value, leaf.E
+
     # --- the search ------------------------------------------------------------------------
     def incumbent(self, value: float, combo: tuple[int, ...], E: np.ndarray) -> None:
         if self.best is None or value < self.best.value - _tolerance(self.best.value, 0.0):
@@ -422,11 +464,11 @@ class _Search:
             if value is not None and value[0] >= self.cutoff():
                 self.pruned["bound"] += 1
                 return
-            c = self.relax(node.parts, E[0], self.nodes)  # the NLP at the fixed design
-            if c is None:
+            found = self.confirm(combo, E[0], self.nodes)  # the NLP at the fixed design
+            if found is None:
                 self.pruned["infeasible"] += 1
                 return
-            self.incumbent(c.objective, combo, c.raw.E)
+            self.incumbent(found[0], combo, found[1])
             return
         if node.proven >= self.cutoff():  # e.g. its price: no geometry makes it cheaper
             self.pruned["bound"] += 1
@@ -452,10 +494,13 @@ class _Search:
             if value[i] >= self.cutoff():
                 return
             combo = tuple(int(c) for c in combos[i])
-            c = self.relax(tuple((p,) for p in combo), E[i], self.nodes)
-            if c is not None:
-                self.incumbent(c.objective, combo, c.raw.E)
-                return
+            found = self.confirm(combo, E[i], self.nodes)
+            if found is not None:
+                self.incumbent(found[0], combo, found[1])
+                if self.exact is None:  # the screened value is the design's own
+                    return
+                # curve parts: the value screened is a bound (the penalty's b S without its
+                # a F); the loop ends where the next bound reaches the best found
 
     def evaluate(self, children: list[_Node]) -> list[_Node]:
         """Bounds of new nodes (proven, then the relaxation); the ones still open."""
@@ -518,6 +563,8 @@ class _Search:
     def relax_and_round(self) -> dict[str, Any]:
         """The root relaxation, each group rounded to its nearest part (log-rates), checked."""
         root = self.layout.node(self.problem.allowed_parts)
+        if self.exact is not None:  # the NLP cannot take another part's curve: no relaxation
+            return {"parts": None, "feasible": False, "objective": None, "relaxation": None}
         c = self._root_relaxation = self.relax(root, None, ROOT_KEY)
         if c is None:
             return {"parts": None, "feasible": False, "objective": None, "relaxation": None}
@@ -605,7 +652,11 @@ class _Search:
             proven_bound=_finite(proven),
             proven_gap=proven_gap,
             certificate="proven" if proven_here else "relaxation",
-            method="proven bounds (fixed geometry)" if self.proven_only else "NLP relaxations",
+            method=METHOD
+            if self.exact is not None
+            else "proven bounds (fixed geometry)"
+            if self.proven_only
+            else "NLP relaxations",
             nodes=self.nodes,
             examined=self.examined,
             nlp_solves=self.nlp_solves,
@@ -620,6 +671,7 @@ class _Search:
             catalogue=self.layout.catalogue.name,
             currency=self.layout.catalogue.currency,
             gap_asked=self.gap,
+            exact=None if self.exact is None else self.exact.facts(),
         )
 
 
@@ -651,10 +703,12 @@ def enumerate_catalogue(
         return None
     node = search.layout.node(problem.allowed_parts)
     total = math.prod(len(p) for p in node)
-    if total > ENUMERATION_LIMIT:
+    if total > (ENUMERATION_LIMIT if search.exact is None else CURVE_ENUMERATION_LIMIT):
         return None
     t0 = time.perf_counter()
     combos = np.array(list(itertools.product(*node)), dtype=int)
+    if search.exact is not None:
+        return _enumerate_exact(search, combos, t0)
     ok = np.zeros(total, dtype=bool)
     value = np.zeros(total)
     for start in range(0, total, BATCH):
@@ -682,6 +736,31 @@ def enumerate_catalogue(
     )
 
 
+def _enumerate_exact(search: _Search, combos: np.ndarray, t0: float) -> Enumeration:
+    """Curve parts: every combination evaluated exactly (no order, no bound, no early stop:
+    a check independent of the search's ordering), the least value among those that pass."""
+    assert search.exact is not None
+    best: tuple[float, tuple[int, ...]] | None = None
+    feasible = 0
+    for combo in combos:
+        leaf = search.exact(combo)
+        if not leaf.ok:
+            continue
+        feasible += 1
+        tol = 0.0 if best is None else _tolerance(best[0], 0.0)
+        if best is None or leaf.value < best[0] - tol:
+            best = (leaf.value, leaf.combo)
+    return Enumeration(
+        combinations=len(combos),
+        screened_feasible=feasible,
+        checked=len(combos),
+        parts=None if best is None else search.layout.parts_by_name(best[1]),
+        objective=None if best is None else best[0],
+        combo=None if best is None else best[1],
+        time_s=time.perf_counter() - t0,
+    )
+
+
 def solve_catalogue(
     redesign: Redesign,
     problem: RedesignProblem,
@@ -692,11 +771,13 @@ def solve_catalogue(
     """The catalogue search of a problem, its answer solved again as the variant solves
     (the result of that leaf, checked), with the search's facts
     (``result.facts.extra["catalogue"]``, :class:`SearchFacts`)."""
+    t0 = time.perf_counter()
     search = _Search(redesign, problem, options)
     facts, rounded = search.run()
-    facts.relax_and_round = rounded
+    facts.relax_and_round = None if search.exact is not None else rounded
     layout = search.layout
-    if search.proven_only and facts.combinations <= ENUMERATION_LIMIT:
+    limit = ENUMERATION_LIMIT if search.exact is None else CURVE_ENUMERATION_LIMIT
+    if search.proven_only and facts.combinations <= limit:
         enum = enumerate_catalogue(redesign, problem, options)
         if enum is not None:
             if enum.objective is None or facts.objective is None:
@@ -733,6 +814,8 @@ def solve_catalogue(
                 facts.bound = facts.objective
                 facts.gap = facts.proven_gap = 0.0
                 facts.certificate = "proven"
+    if search.exact is not None:
+        return _curve_answer(redesign, problem, options, search, facts, t0)
     if search.best is not None:
         combo, E = search.best.combo, search.best.E
     else:  # nothing feasible: report the rounded design (its result says what fails)
@@ -750,6 +833,42 @@ def solve_catalogue(
         # the best set found, checked, but not proven within the gap asked: not a success
         result = result.with_facts(status=st.GAP_NOT_REACHED, success=False)
     return with_parts(result, layout, combo, facts)
+
+
+def _curve_answer(
+    redesign: Redesign,
+    problem: RedesignProblem,
+    options: SolverOptions,
+    search: _Search,
+    facts: SearchFacts,
+    t0: float,
+) -> OptimizationResult:
+    """A curve-part search's result: its best combination evaluated exactly again (or, where
+    none passed, the first with an equilibrium, its result saying what it fails)."""
+    from mountopt.errors import NoEquilibriumError
+    from mountopt.optimize.curve_parts import curve_result
+
+    assert search.exact is not None
+    layout = search.layout
+    facts.exact = search.exact.facts()  # the search's own evaluations
+    if search.best is not None:
+        leaf = search.exact(search.best.combo)
+    else:
+        node = layout.node(problem.allowed_parts)
+        leaf = None
+        for combo in itertools.product(*node):
+            leaf = search.exact(combo)
+            if leaf.design is not None:
+                break
+        if leaf is None or leaf.design is None:
+            raise NoEquilibriumError(
+                "no combination of parts carries every load case: "
+                + ("; ".join(leaf.violations) if leaf is not None else "no candidates")
+            )
+    result = curve_result(redesign, problem, options, leaf, facts.time_s, t0)
+    if result.success and not reached_gap(facts):
+        result = result.with_facts(status=st.GAP_NOT_REACHED, success=False)
+    return with_parts(result, layout, leaf.combo, facts)
 
 
 def reached_gap(facts: SearchFacts) -> bool:
@@ -770,15 +889,7 @@ def with_parts(
 
     from mountopt.optimize import summary
 
-    chosen = layout.per_mount(combo)
-    mounts = list(result.design.system.mounts)
-    for m, i in chosen.items():
-        part = layout.catalogue.parts[i]
-        changes: dict[str, Any] = {"stiffness": part.stiffness, "part": part.name}
-        if part.loss_factor is not None:
-            changes["loss_factor"] = part.loss_factor
-        mounts[m] = dataclasses.replace(mounts[m], **changes)
-    system = result.design.system.replace(mounts=tuple(mounts))
+    system = layout.system_of(combo, result.design.system)
     design = dataclasses.replace(result.design, system=system)
     out = result.with_facts(design=design, catalogue=facts.to_dict())
     message = summary.message(out.problem, out.status, out.facts)

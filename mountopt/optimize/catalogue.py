@@ -18,6 +18,7 @@ its part's rated load (``max_load``), as NLP rows and checked on the final desig
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -33,6 +34,7 @@ from mountopt.optimize.parameters import NLPParameter, ParameterValues
 
 if TYPE_CHECKING:
     from mountopt.model.design import DesignSpace
+    from mountopt.model.system import MountSystem
     from mountopt.optimize.nlp import NLPContext
     from mountopt.optimize.problem import RedesignProblem
 
@@ -100,8 +102,14 @@ class CatalogueLayout:
     part_changes : ndarray ``(n_parts, n_mounts, 3)``
         The normalised changes that give each part's rates at each mount (NaN elsewhere).
     fixed_geometry : bool
-        Whether the design space holds nothing but the catalogue mounts' rates (then every
-        frequency is monotone over a node's box: :mod:`mountopt.optimize.box`).
+        Whether the design space holds nothing but the catalogue mounts' rates (then, for
+        linear mounts, every frequency is monotone over a node's box:
+        :mod:`mountopt.optimize.box`).
+    nonlinear : bool
+        Whether a design of it has force-deflection curves (a part's or a mount's): each
+        part then moves the equilibrium, and the modes are at the operating point; no
+        frequency bound of a box holds, and a leaf is evaluated exactly
+        (:mod:`mountopt.optimize.curve_parts`).
     """
 
     catalogue: Catalogue
@@ -112,6 +120,7 @@ class CatalogueLayout:
     candidates: tuple[tuple[int, ...], ...]
     part_changes: np.ndarray
     fixed_geometry: bool
+    nonlinear: bool = False
 
     @classmethod
     def of(cls, problem: RedesignProblem) -> CatalogueLayout:
@@ -175,8 +184,17 @@ class CatalogueLayout:
                 )
             candidates.append(tuple(int(i) for i in np.flatnonzero(ok)))
         fixed = all(p.group == "rates" for p in space.parameters)
+        nonlinear = system.has_curves or catalogue.has_curves
         return cls(
-            catalogue, space, mounts, index, tuple(groups), tuple(candidates), changes, fixed
+            catalogue,
+            space,
+            mounts,
+            index,
+            tuple(groups),
+            tuple(candidates),
+            changes,
+            fixed,
+            nonlinear,
         )
 
     # --- a node: the parts each group may take -------------------------------------------
@@ -234,6 +252,24 @@ class CatalogueLayout:
     def per_mount(self, combo: Sequence[int]) -> dict[int, int]:
         """The part (catalogue index) of each catalogue mount for one part per group."""
         return {m: int(p) for group, p in zip(self.groups, combo, strict=True) for m in group}
+
+    def system_of(self, combo: Sequence[int], system: MountSystem | None = None) -> MountSystem:
+        """``system`` (default the space's) with each catalogue mount the part of its group:
+        the part's name, rates, loss factor and curves (a part without a curve makes its
+        mount linear: the part's force law, not a scaled copy of the mount's)."""
+        system = self.space.system if system is None else system
+        mounts = list(system.mounts)
+        for m, i in self.per_mount(combo).items():
+            part = self.catalogue.parts[i]
+            changes: dict[str, Any] = {
+                "stiffness": part.stiffness,
+                "part": part.name,
+                "curve": part.curve,
+            }
+            if part.loss_factor is not None:
+                changes["loss_factor"] = part.loss_factor
+            mounts[m] = dataclasses.replace(mounts[m], **changes)
+        return system.replace(mounts=tuple(mounts))
 
     def parts_by_name(self, combo: Sequence[int]) -> dict[str, str]:
         """``{mount name: part name}`` of one part per group, in system order."""

@@ -37,6 +37,9 @@ class CheckedDesign:
     given_system: MountSystem | None = None
     #: with force-deflection curves: the load case of the operating point (None: the weight)
     operating_point: str | None = None
+    #: the linear system at that operating point where it is solved already (a catalogue
+    #: leaf with curves solves it once, for its residual too)
+    given_linear: MountSystem | None = None
 
     @cached_property
     def system(self) -> MountSystem:
@@ -49,6 +52,8 @@ class CheckedDesign:
         again by Newton on the exact curves, each curve axis at its tangent rate there)."""
         if not self.system.has_curves:
             return self.system
+        if self.given_linear is not None:
+            return self.given_linear
         from mountopt.analysis.operating_point import operating_point
 
         return operating_point(self.system, self.operating_point).linear

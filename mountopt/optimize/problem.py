@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
@@ -254,13 +255,6 @@ class RedesignProblem:
         if self.catalogue is None and (self.same or self.allowed_parts is not None):
             what = "same" if self.same else "allowed_parts"
             raise DesignError(f"{what} chooses among catalogue parts: give catalogue=...")
-        if self.catalogue is not None and self.system.has_curves:
-            curved = next(m.name for m in self.system.mounts if m.curve)
-            raise DesignError(
-                f"mount {curved} has a force-deflection curve, and a catalogue part is three "
-                "linear rates (catalogues have no curve column yet): give the mounts rates "
-                "(stiffness) to choose their parts"
-            )
         self._check_operating_point()
         set_(self, "vary", self._groups())
         set_(self, "mounts", None if self.mounts is None else names_tuple(self.mounts, "mounts"))
@@ -287,6 +281,8 @@ class RedesignProblem:
             layout = self.catalogue_layout  # validates same, the mounts and their parts
             set_(self, "allowed_parts", layout.node(self.allowed_parts))
             self._refuse_other_loss_factors(layout)
+            if layout.nonlinear:
+                self._check_curve_search(layout, variant)
         variant.check(self)
 
     @staticmethod
@@ -300,6 +296,33 @@ class RedesignProblem:
                 f"the {variant.name} variant solves in its own way, which a catalogue search "
                 "does not run per node: choose the parts with another variant (--objective "
                 f"price, clear-band) and run --variant {variant.name} on the written design"
+            )
+
+    def _check_curve_search(self, layout: CatalogueLayout, variant: Any) -> None:
+        """With force-deflection curves (a part's or a mount's) a search proves its answer
+        only with the geometry fixed and an objective bounded without physics
+        (:mod:`mountopt.optimize.curve_parts`); anything else is refused, saying why."""
+        from mountopt.optimize.box import DesignBox
+
+        why = "a mount's" if self.system.has_curves else "a part's"
+        if not layout.fixed_geometry:
+            free = sorted({p.group for p in self.space.parameters if p.group != "rates"})
+            raise DesignError(
+                f"catalogue parts with force-deflection curves ({why}) and a continuous "
+                f"{', '.join(free)} together: each part moves the equilibrium, so no bound "
+                "proves a node infeasible and each of the "
+                f"{math.prod(len(c) for c in layout.candidates):,} combinations would need "
+                "its own NLP over the geometry with that part's curves; fix the geometry "
+                "(no --vary) to choose the parts, then vary the geometry on the written design"
+            )
+        price = np.zeros(1) if self.catalogue is not None and self.catalogue.has_prices else None
+        box = DesignBox(self.space.lower, self.space.upper, price=price)
+        if variant.objective_bound(self, box) is None:
+            raise DesignError(
+                f"the {variant.name} variant's objective has no bound without physics, and "
+                f"with force-deflection curves ({why}) no physics bounds a node: choose the "
+                "parts by price or size of change (--objective price, clear-band), then run "
+                f"--variant {variant.name} on the written design"
             )
 
     def _groups(self) -> tuple[str, ...]:
@@ -391,11 +414,13 @@ class RedesignProblem:
                     f"operating_point: expected a load case name, got {self.operating_point!r}"
                 )
             check_case(self.system, self.operating_point)
-        if not self.system.has_curves:
+        curve_parts = self.catalogue is not None and self.catalogue.has_curves
+        if not (self.system.has_curves or curve_parts):
             return
         from mountopt.model.nonlinear import check_supported
 
-        check_supported(self.system)
+        if self.system.has_curves:
+            check_supported(self.system)
         if self.uses_response:
             raise DesignError(
                 "the forced response in the redesign NLP takes no force-deflection curves yet "
@@ -411,7 +436,9 @@ class RedesignProblem:
             )
         from mountopt.optimize.sigma_clearance import SigmaClearance
 
-        if any(isinstance(c, SigmaClearance) for c in self.criteria):
+        # the criteria without the catalogue's (whose layout needs the design space)
+        criteria = (*self.variant_impl.implied_criteria(self), *self.constraints)
+        if any(isinstance(c, SigmaClearance) for c in criteria):
             raise DesignError(
                 "sigma_clearance: its first-order spreads and the verifying Monte Carlo take "
                 "the rates at the curves' origin, not the tangent rates at the operating point; "

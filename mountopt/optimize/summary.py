@@ -325,8 +325,12 @@ def message(
     problem: RedesignProblem, status: str, facts: SolveFacts, names: Names = API_NAMES
 ) -> str:
     """One line saying what happened (the result's ``message``), from the facts."""
-    starts = starts_text(facts.starts)
-    if status in st.SUCCESS_STATUSES or status == st.GAP_NOT_REACHED:
+    search = facts.extra.get("catalogue")
+    exact = search.get("exact") if search else None
+    starts = exact_text(exact) if exact else starts_text(facts.starts)
+    if exact and status == st.INFEASIBLE:
+        text = f"infeasible: no combination of parts meets every criterion ({starts})"
+    elif status in st.SUCCESS_STATUSES or status == st.GAP_NOT_REACHED:
         # gap_not_reached: the best set found is a checked design, the search's words say
         # what it is not proven to be
         text = f"{problem.variant_impl.success_message(problem, facts, names)}; {starts}"
@@ -344,7 +348,6 @@ def message(
             f"; the lowest band penalty within the bounds is F = {facts.fallback.F:.4g} with "
             f"{facts.fallback.n_in_band} frequencies in the band (design reported)"
         )
-    search = facts.extra.get("catalogue")
     if search:
         text += "; " + catalogue_text(search)
         if status == st.GAP_NOT_REACHED:
@@ -355,6 +358,15 @@ def message(
                 f"(a larger {names.option('max_nodes')} or a looser {names.option('gap')})"
             )
     return text
+
+
+def exact_text(exact: Mapping[str, Any]) -> str:
+    """A curve-part search's leaves (:mod:`mountopt.optimize.curve_parts`), in words."""
+    return (
+        f"no NLP: {exact['evaluated']:,} combinations evaluated exactly (Newton equilibrium, "
+        f"largest residual {exact['largest_equilibrium_residual']:.1e} of the load; eigh at "
+        "the operating point)"
+    )
 
 
 def _pct(gap: float) -> str:
@@ -491,9 +503,16 @@ def range_end_line(problem: RedesignProblem, response: Any, names: Names = API_N
 
 def operating_line(problem: Any) -> str | None:
     """With force-deflection curves: where the modes are taken, and how the curves enter."""
+    catalogue = problem.catalogue
+    case = problem.operating_point or "gravity"
+    if catalogue is not None and (problem.system.has_curves or catalogue.has_curves):
+        return (
+            f"operating point: the equilibrium under {case!r}, solved by Newton on the exact "
+            "curves for each combination of parts (no NLP: a part's curve is its own, not a "
+            "scaled copy of the mount's); the modes at the tangent rates there"
+        )
     if not problem.system.has_curves:
         return None
-    case = problem.operating_point or "gravity"
     return (
         f"operating point: the equilibrium under {case!r}, lifted into the NLP with every load "
         f"case a travel limit names (curves: {problem.curve_form}); the modes at the tangent "
