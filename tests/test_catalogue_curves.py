@@ -71,7 +71,7 @@ def parts_data() -> list[dict]:
     return out
 
 
-def hand_enumeration(band, case, objective, bound=0.6):
+def hand_enumeration(band, case, objective, bound=0.6, parts=None):
     """Every combination (one part per mount, each within ``bound`` of the mount's rates on
     every axis), checked by hand: equilibria under the weight (rated loads) and under
     ``case`` (modes, the band with the NLP's guard); ``objective`` is "price" or "size"
@@ -79,7 +79,7 @@ def hand_enumeration(band, case, objective, bound=0.6):
     10 %). Returns ``{combo: value}`` of those
     that pass, and how many combinations there are."""
     data = example_data()
-    parts = parts_data()
+    parts = parts_data() if parts is None else parts
     base = [m for m in data["mounts"]]
     origin = mountopt.load_problem(EXAMPLE).rates  # the mounts' rates (curves' at origin)
     rates_of = [
@@ -387,3 +387,86 @@ def test_the_penalty_s_bound_is_a_bound_and_the_search_still_finds_the_optimum(e
     assert enum["agrees"] and r.penalties.objective == pytest.approx(enum["objective"], rel=1e-12)
     assert r.penalties.F > 0  # the band is not cleared at the optimum of these weights: a F counts
     assert r.penalties.objective == pytest.approx(r.penalties.P, rel=1e-12)
+
+
+def random_parts(seed: int, n: int = 4) -> tuple[Catalogue, list[dict]]:
+    """A seeded catalogue from the example's own curves: per part one mount's curves with
+    the forces times a factor in 0.6-1.6 and the deflections stretched by one in 0.7-1.4
+    (another shape, not a scaled copy), other rates times 0.7-1.4, a random price and rated
+    load; as parts and as SI data for the hand side."""
+    rng = np.random.default_rng(seed)
+    data = example_data()
+    built, plain = [], []
+    for i in range(n * len(data["mounts"])):
+        m = data["mounts"][i % len(data["mounts"])]
+        s, t = rng.uniform(0.6, 1.6), rng.uniform(0.7, 1.4)
+        curve = {
+            a: {
+                "deflection": [t * d for d in c["deflection"]],
+                "force": [s * f for f in c["force"]],
+            }
+            for a, c in m["curve"].items()
+        }
+        rates = {
+            a: float(m["stiffness"][k] * rng.uniform(0.7, 1.4))
+            for k, a in enumerate(MOUNT_AXES)
+            if a not in curve
+        }
+        price = float(round(rng.uniform(10, 30), 2))
+        max_load = float(rng.uniform(500, 1500)) if i % 3 != 2 else np.inf
+        stiffness = [rates.get(a, 1.0) for a in MOUNT_AXES]
+        built.append(
+            Part(
+                f"R-{i + 1}",
+                tuple(stiffness),
+                price=price,
+                max_load=None if np.isinf(max_load) else max_load,
+                curve=curve,
+            )
+        )
+        plain.append(
+            {
+                "part": f"R-{i + 1}",
+                "price": price,
+                "max_load": max_load,
+                "rates": rates,
+                "curve": curve,
+            }
+        )
+    return Catalogue(tuple(built), name=f"random-{seed}", currency="EUR"), plain
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_random_curve_catalogues_against_the_hand_enumeration(example, seed):
+    """Seeded curve catalogues, price under the idle band at the idle operating point: the
+    proven answer is the hand enumeration's cheapest passing combination, or none."""
+    catalogue, plain = random_parts(seed)
+    r = optimize(
+        example,
+        IDLE_BAND,
+        variant="price",
+        catalogue=catalogue,
+        bounds=RATES,
+        operating_point="idle_torque",
+    )
+    facts = r.facts.extra["catalogue"]
+    passed, total = hand_enumeration(IDLE_BAND, "idle_torque", "price", parts=plain)
+    assert facts["combinations"] == total and facts["certificate"] == "proven"
+    assert facts["enumeration"]["screened_feasible"] == len(passed)
+    if not passed:
+        assert not r.success and facts["objective"] is None
+        return
+    assert r.success and r.penalties.objective == pytest.approx(min(passed.values()), rel=1e-12)
+    chosen = tuple(catalogue.index(r.to_dict()["catalogue"][m]) for m in example.mount_names)
+    assert chosen in passed
+
+
+def test_no_passing_combination_is_proven_infeasible_and_not_written(cli, tmp_path):
+    out = tmp_path / "none.toml"
+    res = cli(
+        "optimize", EXAMPLE, "--catalogue", PARTS, "--objective", "price",
+        "--band", "2", "30", "--bound", "rates=0.6", "--out", out,
+    )  # fmt: skip
+    assert res.code == 1 and not out.exists()
+    assert "no combination of parts meets every criterion" in res.out
+    assert "no combination of the 108 meets every criterion (proven" in res.out

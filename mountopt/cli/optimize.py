@@ -75,9 +75,11 @@ def _arguments(p: argparse.ArgumentParser) -> None:
         "--catalogue",
         metavar="PARTS",
         help="a catalogue file (.csv, .xlsx or .toml: part, compression, lateral, fore_aft, "
-        "optional loss_factor, price, max_load) or a shipped one's name (genset_parts); each "
-        "mount whose rates are free takes one part, --vary then names the groups that stay "
-        "continuous (default none); --objective price for the cheapest parts",
+        "optional loss_factor, price, max_load; a TOML part may carry force-deflection "
+        "curves, [parts.curve.compression]) or a shipped one's name (genset_parts, "
+        "transverse_parts); each mount whose rates are free takes one part, --vary then names "
+        "the groups that stay continuous (default none; with curve parts the geometry stays "
+        "fixed); --objective price for the cheapest parts",
     )
     c.add_argument(
         "--same",

@@ -94,7 +94,7 @@ ROOT_KEY = 0
 #: What a search's gap rests on: proven bounds only, or NLP relaxations too.
 CERTIFICATES = ("proven", "relaxation")
 #: Combinations up to which a curve-part answer is checked by evaluating every one exactly
-#: (Newton and eigh each: about 9 ms here on a loaded machine, so about 9 s at this limit).
+#: (Newton and eigh each: 4-9 ms here, at load averages of 2-4, so 4-9 s at this limit).
 CURVE_ENUMERATION_LIMIT = 1000
 
 
