@@ -851,8 +851,8 @@ def _curve_answer(
     assert search.exact is not None
     layout = search.layout
     facts.exact = search.exact.facts()  # the search's own evaluations
-    if search.best is not None:
-        leaf = search.exact(search.best.combo)
+    if search.best is not None:  # evaluated already, unless the enumeration found it
+        leaf = search.checked.get(search.best.combo) or search.exact(search.best.combo)
     else:
         node = layout.node(problem.allowed_parts)
         leaf = None

@@ -41,7 +41,7 @@ import numpy as np
 
 from mountopt.errors import NoEquilibriumError
 from mountopt.model.assembly import mount_deflections
-from mountopt.model.system import MountSystem
+from mountopt.model.system import MOUNT_AXES, MountSystem
 from mountopt.optimize.box import DesignBox
 from mountopt.optimize.check import CheckedDesign
 
@@ -94,7 +94,7 @@ def equilibrium_residual(system: MountSystem, static: StaticDeflection) -> float
     forces = rates * d
     mismatch = 0.0
     for i, m in enumerate(system.mounts):
-        for a, axis in enumerate(("compression", "lateral", "fore_aft")):
+        for a, axis in enumerate(MOUNT_AXES):
             curve = (m.curve or {}).get(axis)
             if curve is None:
                 continue
