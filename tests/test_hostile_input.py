@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import mountopt
-from mountopt.errors import DesignError
+from mountopt.errors import DesignError, PlausibilityWarning
 from mountopt.studies import load_sweep
 
 TESTS = Path(__file__).parent
@@ -362,7 +362,8 @@ def test_sweep_table_with_csv_metacharacters_in_names(cli, tmp_path):
 
     problem = tmp_path / "names.toml"
     problem.write_text(_renamed_v6(CSV_NAMES))
-    system = mountopt.load_problem(problem)
+    with pytest.warns(PlausibilityWarning, match=r"mount name 'x\\ny' holds a control character"):
+        system = mountopt.load_problem(problem)  # (once: the first such name, and a count)
     assert system.mount_names == CSV_NAMES
     out = tmp_path / "C.csv"
     result = sweep(system, BAND, "clearance", points=2, starts=1, out=out)  # was a KeyError
@@ -375,7 +376,8 @@ def test_sweep_table_with_csv_metacharacters_in_names(cli, tmp_path):
     np.testing.assert_allclose(again.table["S"], result.table["S"], rtol=1e-12)
     r = cli("pick", out, "--point", "0", "--out", tmp_path / "c.toml")
     assert r.code == 0, r.err
-    picked = mountopt.load_problem(tmp_path / "c.toml")
+    with pytest.warns(PlausibilityWarning, match="control character"):
+        picked = mountopt.load_problem(tmp_path / "c.toml")
     assert picked.mount_names == CSV_NAMES
     row = again.table.iloc[0]
     for i, name in enumerate(CSV_NAMES):
@@ -629,10 +631,18 @@ def test_pick_refuses_a_corrupt_design_cell(small_sweep, cli):
         csv.writer(fh, lineterminator="\n").writerows(rows)
     r = cli("pick", small_sweep, "--point", "0", "--out", small_sweep.with_name("p.toml"))
     assert r.code == 2, r.err  # was a ValueError traceback
-    assert r.err.strip() == (
-        f"mountopt: error: {small_sweep}:2: 1.position.x: expected a number, got 'abc' "
-        "(a corrupt row; --force starts over)"
+    assert r.err.strip() == (  # pick's own --force replaces NEW.toml: the hint names sweep's
+        f"mountopt: error: {small_sweep}:2: 1.position.x: expected a number, got 'abc': a "
+        "corrupt row (mountopt sweep --force starts over)"
     )
+    r = cli("sweep", "v6_diesel", "--band", "9", "13.5", "--kind", "clearance", "--points", "2",
+            "--starts", "1", "--min-energy-share", "50", "--out", small_sweep, "--resume")  # fmt: skip
+    assert r.code == 2 and r.err.strip().endswith("a corrupt row (--force starts over)"), r.err
+
+
+def test_pick_of_a_point_not_in_the_table_names_the_table(small_sweep, cli):
+    r = cli("pick", small_sweep, "--point", "7", "--out", small_sweep.with_name("p.toml"))
+    assert r.err.strip() == f"mountopt: error: {small_sweep}: no point 7 (points 0..1)", r.err
 
 
 # --- 16. a --fix that names two things ---------------------------------------------------------

@@ -23,7 +23,16 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["OutputLockedError", "atomic_path", "exclusive_lock", "open_append", "write_text_atomic"]
+from mountopt.errors import Keyword, OutputExistsError
+
+__all__ = [
+    "OutputLockedError",
+    "atomic_path",
+    "exclusive_lock",
+    "file_path",
+    "open_append",
+    "write_text_atomic",
+]
 
 
 #: Opens of a lock file that another process removes in between, before giving up.
@@ -40,7 +49,7 @@ def _names(path: Path, fd: int) -> bool:
     return (st.st_dev, st.st_ino) == (own.st_dev, own.st_ino)
 
 
-class OutputLockedError(FileExistsError):
+class OutputLockedError(OutputExistsError):
     """Another process is writing this output."""
 
 
@@ -58,12 +67,21 @@ def _check_target(path: Path, overwrite: bool) -> int:
             raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(path))
         if not overwrite:
             kind = "is a link" if stat.S_ISLNK(st.st_mode) else "exists"
-            raise FileExistsError(
-                f"{path}: {kind}; pass overwrite=True (CLI: --force) to replace it"
+            raise OutputExistsError(
+                f"{path}: {kind}; pass ", Keyword("overwrite", "True"), " to replace it"
             )
         if stat.S_ISREG(st.st_mode):
             return stat.S_IMODE(st.st_mode)  # keep the mode of the file we replace
     return 0o666 & ~_umask()  # a new user file follows the umask (mkstemp makes 0600)
+
+
+def file_path(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a Path; a name ending in a separator (``out/``) is a folder's, not a file's
+    (Path would drop the slash and write a file ``out``)."""
+    text = os.fspath(path)
+    if text.endswith(("/", os.sep)):
+        raise IsADirectoryError(errno.EISDIR, "names a folder (a trailing /), not a file", text)
+    return Path(path)
 
 
 def check_writable(path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
@@ -73,7 +91,7 @@ def check_writable(path: str | os.PathLike[str], *, overwrite: bool = False) -> 
     in the folder (or its nearest existing parent), so permissions, read-only file systems
     and over-long names are found at once. OS errors name ``path``, not the probe.
     """
-    path = Path(path)
+    path = file_path(path)
     try:
         _check_target(path, overwrite)
         folder = path.parent
@@ -96,7 +114,7 @@ def atomic_path(path: str | os.PathLike[str], *, overwrite: bool = False) -> Ite
 
     For writers that want a file name (matplotlib's ``savefig``, animation writers).
     """
-    path = Path(path)
+    path = file_path(path)
     mode = _check_target(path, overwrite)
     folder = path.parent
     folder.mkdir(parents=True, exist_ok=True)
@@ -189,7 +207,8 @@ def exclusive_lock(path: Path | str) -> Iterator[None]:
             os.close(fd)
             raise OutputLockedError(
                 f"{path}: another mountopt process (pid {holder}) is writing it; wait for it "
-                "to finish, or choose another --out"
+                "to finish, or choose another ",
+                Keyword("out", "..."),
             ) from None
         except BaseException:
             os.close(fd)
