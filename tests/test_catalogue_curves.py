@@ -236,6 +236,45 @@ def test_a_part_s_curve_is_validated_in_the_model_too():
         Part("X", (1e5, 1e5, 1e5), curve={"vertical": {"deflection": [0, 1], "force": [0, 1]}})
 
 
+# --- hostile catalogues (a review's findings: each was a traceback, a silent acceptance or
+# another cause's message before its fix) ---------------------------------------------------
+@pytest.mark.parametrize(
+    ("deflection", "force", "key", "message"),
+    [
+        # mm read as 1e-300 mm: slopes of 1e305 N/m, and scipy's PCHIP overflows inside
+        (
+            "[-4e-300, 0.0, 4e-300, 8e-300]",
+            "[-400.0, 0.0, 400.0, 1000.0]",
+            "deflection",
+            "not finite",
+        ),
+        ("[-1.0, 0.0, 1.0]", "[-1e306, 0.0, 1e306]", "force", "not a finite positive"),
+        ("[-1.0, 0.0, 1e300]", "[-1.0, 0.0, 1e300]", "deflection", "not finite"),
+    ],
+)
+def test_a_curve_that_overflows_floating_point_is_one_line_not_a_traceback(
+    tmp_path, cli, deflection, force, key, message
+):
+    """Tables whose slopes or interpolant overflow (a wrong unit, a typo in an exponent)
+    were a ValueError traceback from scipy or a NaN end slope accepted; now the curve's key,
+    in the model and in the file, without a numpy warning on the way."""
+    path = tmp_path / "huge.toml"
+    curve = f"[parts.curve.compression]\ndeflection = {deflection}\nforce = {force}\n"
+    path.write_text(TOML_HEAD + curve, encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ProblemFileError) as info:
+            read_catalogue(path)
+    text = str(info.value)
+    assert "\n" not in text and text.startswith(f"{path}:")
+    assert f"parts[0].curve.compression.{key}" in text and message in text
+    res = cli(
+        "optimize", EXAMPLE, "--catalogue", path, "--objective", "price", "--band", "13.5", "22"
+    )
+    assert res.code == 2 and res.err.count("\n") == 1 and "Traceback" not in res.err
+    assert f"parts[0].curve.compression.{key}" in res.err
+
+
 # --- the search: exact leaves, against a hand enumeration ----------------------------------------
 @pytest.mark.parametrize(
     ("variant", "band", "case", "objective"),

@@ -141,12 +141,35 @@ class ForceDeflection:
             )
         object.__setattr__(self, "deflection", d)
         object.__setattr__(self, "force", f)
-        # 0 to round-off too (1e-9 of the table's stiffest segment): a slope the PCHIP's end
-        # formula leaves at 1e-11 N/m is its flat end, and a scaled copy may round it to 0
-        stiffest = max(
+        # every slope a finite positive float: a table in the wrong units (mm read as m, or
+        # 1e-303 m) overflows, and scipy's PCHIP then fails with a ValueError
+        slopes = [
             (b - a) / (y - x)
             for (x, y), (a, b) in zip(itertools.pairwise(d), itertools.pairwise(f), strict=True)
-        )
+        ]
+        for s, (x, y), (a, b) in zip(
+            slopes, itertools.pairwise(d), itertools.pairwise(f), strict=True
+        ):
+            if not (math.isfinite(s) and s > 0.0):
+                raise InvalidSystemError(
+                    f"{key}.force",
+                    f"its slope from deflection {x:g} to {y:g} ({b - a:g} over {y - x:g}) is "
+                    "not a finite positive number in floating point: check the table's units",
+                )
+        try:
+            pieces = self._pieces
+        except ValueError:  # scipy's PCHIP: derivatives that overflow
+            pieces = None
+        finite = ("c", "m0", "mn", "j2", "j3", "energy")  # ("spacing" is inf at the ends)
+        if pieces is None or not all(np.all(np.isfinite(pieces[k])) for k in finite):
+            raise InvalidSystemError(
+                f"{key}.deflection",
+                f"the interpolant is not finite in floating point (deflections {d[0]:g} to "
+                f"{d[-1]:g}): check the table's units",
+            )
+        # 0 to round-off too (1e-9 of the table's stiffest segment): a slope the PCHIP's end
+        # formula leaves at 1e-11 N/m is its flat end, and a scaled copy may round it to 0
+        stiffest = max(slopes)
         if not self.origin_rate > ORIGIN_RATE_RTOL * stiffest:
             raise InvalidSystemError(
                 f"{key}.force",
@@ -166,19 +189,21 @@ class ForceDeflection:
 
         x = np.asarray(self.deflection, dtype=float)
         y = np.asarray(self.force, dtype=float)
-        c = np.asarray(PchipInterpolator(x, y).c, dtype=float)  # (4, n - 1)
-        h = np.diff(x)
-        m0 = float(c[2, 0])
-        mn = float(3 * c[0, -1] * h[-1] ** 2 + 2 * c[1, -1] * h[-1] + c[2, -1])
-        # f'' and f''' either side of every knot (straight lines beyond the ends)
-        right2 = np.append(2 * c[1], 0.0)
-        right3 = np.append(6 * c[0], 0.0)
-        left2 = np.insert(2 * c[1] + 6 * c[0] * h, 0, 0.0)
-        left3 = np.insert(6 * c[0], 0, 0.0)
-        # energy (integral of f from 0) at every knot
-        seg = c[0] * h**4 / 4 + c[1] * h**3 / 3 + c[2] * h**2 / 2 + c[3] * h
-        energy = np.concatenate([[0.0], np.cumsum(seg)])
-        energy -= energy[int(np.flatnonzero(x == 0.0)[0])]
+        # a table that overflows warns nowhere: __post_init__ refuses it, naming its key
+        with np.errstate(all="ignore"):
+            c = np.asarray(PchipInterpolator(x, y).c, dtype=float)  # (4, n - 1)
+            h = np.diff(x)
+            m0 = float(c[2, 0])
+            mn = float(3 * c[0, -1] * h[-1] ** 2 + 2 * c[1, -1] * h[-1] + c[2, -1])
+            # f'' and f''' either side of every knot (straight lines beyond the ends)
+            right2 = np.append(2 * c[1], 0.0)
+            right3 = np.append(6 * c[0], 0.0)
+            left2 = np.insert(2 * c[1] + 6 * c[0] * h, 0, 0.0)
+            left3 = np.insert(6 * c[0], 0, 0.0)
+            # energy (integral of f from 0) at every knot
+            seg = c[0] * h**4 / 4 + c[1] * h**3 / 3 + c[2] * h**2 / 2 + c[3] * h
+            energy = np.concatenate([[0.0], np.cumsum(seg)])
+            energy -= energy[int(np.flatnonzero(x == 0.0)[0])]
         spacing = np.minimum(np.append(h, np.inf), np.insert(h, 0, np.inf))
         cached = {
             "x": x,
