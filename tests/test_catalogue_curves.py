@@ -275,6 +275,31 @@ def test_a_curve_that_overflows_floating_point_is_one_line_not_a_traceback(
     assert f"parts[0].curve.compression.{key}" in res.err
 
 
+@pytest.mark.parametrize(
+    ("given", "message"),
+    [('"soft"', "expected a number, got 'soft'"), ("nan", "must be finite"),
+     ("-80.0", "must not be negative"), ("true", "expected a number, got True")],
+)  # fmt: skip
+def test_a_rate_on_a_curve_axis_that_is_not_a_rate_is_refused(tmp_path, given, message):
+    """The curve replaces a rate given on its axis - a number that differs, with a warning -
+    but a word, NaN or a negative rate was dropped silently (or with that warning): now
+    refused as on an axis without a curve, naming the part's key and line (a problem file's
+    mount alike)."""
+    path = tmp_path / "bad.toml"
+    body = f"compression = {given}\n[parts.curve.compression]\ndeflection = [0.0, 4.0]\n"
+    path.write_text(TOML_HEAD + body + "force = [0.0, 400.0]\n", encoding="utf-8")
+    with pytest.raises(ProblemFileError) as info:
+        read_catalogue(path)
+    assert str(info.value).startswith(f"{path}:8: parts[0].compression: {message}")
+    problem = mountopt.shipped_problems()[EXAMPLE].read_text(encoding="utf-8")
+    first = "stiffness = [130000.0,"
+    assert first in problem
+    bad = tmp_path / "bad_problem.toml"
+    bad.write_text(problem.replace(first, f"stiffness = [{given},", 1), encoding="utf-8")
+    with pytest.raises(ProblemFileError, match=r"mounts\[0\]\.stiffness\[0\].*" + message[:12]):
+        mountopt.load_problem(bad)
+
+
 # --- the search: exact leaves, against a hand enumeration ----------------------------------------
 @pytest.mark.parametrize(
     ("variant", "band", "case", "objective"),

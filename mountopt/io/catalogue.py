@@ -257,16 +257,21 @@ def _curve(value: Any, where: str, factors: Mapping[str, float], error: Any) -> 
         raise error(exc.key, exc.message) from None
 
 
-def _curve_rates(values: dict[str, Any], where: str) -> None:
+def _curve_rates(values: dict[str, Any], path: Path, where: str, error: Any) -> None:
     """On a curve axis the rate is the curve's at the origin: filled in where left out, and
-    a given rate that differs is replaced with a warning (as a problem file's mount)."""
+    a given rate that differs is replaced with a warning (as a problem file's mount); one
+    that is not a number, or negative, is refused."""
     curve = values.get("curve")
     if not curve:
         return
     from mountopt.io.schema import curve_rate
 
     for axis, c in curve.items():
-        values[axis] = curve_rate(f"{where}.{axis}: the rate", c, values.get(axis))
+        key = f"{where}.{axis}"
+        try:
+            values[axis] = curve_rate(f"{path}: {key}: the rate", c, values.get(axis), key)
+        except InvalidSystemError as exc:
+            raise error(key, exc.message) from None
 
 
 def _from_toml(path: Path, data: bytes) -> Catalogue:
@@ -324,7 +329,7 @@ def _from_toml(path: Path, data: bytes) -> Catalogue:
             if kind is not None and isinstance(value, int | float) and not isinstance(value, bool):
                 value = value * factors.get(kind, 1.0)
             values[name] = value
-        _curve_rates(values, f"{path}: {where}")
+        _curve_rates(values, path, where, error)
         for key in _REQUIRED:
             if key not in values:
                 missing = "missing key"

@@ -483,23 +483,32 @@ def _curve_rates(fields: dict[str, Any], where: str) -> None:
     for i, axis in enumerate(MOUNT_AXES):
         if axis not in curve:
             continue
-        rates[i] = curve_rate(f"{where}.stiffness: the {axis} rate", curve[axis], rates[i])
+        label = f"{where}.stiffness: the {axis} rate"
+        rates[i] = curve_rate(label, curve[axis], rates[i], f"{where}.stiffness[{i}]")
     fields["stiffness"] = rates
 
 
-def curve_rate(label: str, curve: ForceDeflection, given: Any) -> float:
-    """The rate of a curve axis: the curve's tangent at the origin, whatever ``given`` says
-    (a :class:`~mountopt.errors.PlausibilityWarning` starting with ``label`` where a number
-    given differs; problem-file mounts and catalogue parts alike).
+def curve_rate(label: str, curve: ForceDeflection, given: Any, key: str) -> float:
+    """The rate of a curve axis: the curve's tangent at the origin, whatever number ``given``
+    says (a :class:`~mountopt.errors.PlausibilityWarning` starting with ``label`` where it
+    differs; problem-file mounts and catalogue parts alike). A ``given`` that is not a finite,
+    non-negative number is refused (:class:`~mountopt.errors.InvalidSystemError` naming
+    ``key``), as on an axis without a curve: a typo is not a rate the curve replaces.
 
     Examples
     --------
-    >>> curve_rate("x", ForceDeflection((0.0, 0.01), (0.0, 2000.0)), None)
+    >>> curve_rate("x", ForceDeflection((0.0, 0.01), (0.0, 2000.0)), None, "stiffness[0]")
     200000.0
     """
     k = curve.origin_rate
-    number_given = isinstance(given, int | float) and not isinstance(given, bool)
-    if number_given and not math.isclose(given, k, rel_tol=1e-6):
+    if given is None:
+        return k
+    given = number(key, given)  # a number, finite
+    if given < 0:
+        raise InvalidSystemError(
+            key, f"must not be negative, got {given:g} N/m (on a curve axis it may be left out)"
+        )
+    if not math.isclose(given, k, rel_tol=1e-6):
         import warnings
 
         from mountopt.errors import PlausibilityWarning
