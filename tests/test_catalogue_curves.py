@@ -300,6 +300,19 @@ def test_a_rate_on_a_curve_axis_that_is_not_a_rate_is_refused(tmp_path, given, m
         mountopt.load_problem(bad)
 
 
+def test_a_part_name_is_stripped_as_in_a_csv(tmp_path):
+    """``"X-1 "`` and ``"X-1"`` were two parts in a TOML catalogue (one in a CSV, which strips
+    its cells) that every report shows alike: now the same part, listed twice."""
+    path = tmp_path / "names.toml"
+    twice = TOML_HEAD.replace('"X-1"', '"X-1 "') + "compression = 100.0\n"
+    twice += '[[parts]]\npart = "X-1"\ncompression = 90.0\nlateral = 50.0\nfore_aft = 50.0\n'
+    path.write_text(twice, encoding="utf-8")
+    with pytest.raises(ProblemFileError, match=r"names\.toml:10: part: part 'X-1' is listed twice"):
+        read_catalogue(path)
+    path.write_text(TOML_HEAD.replace('"X-1"', '" X-1  "') + "compression = 100.0\n")
+    assert read_catalogue(path).names == ("X-1",)
+
+
 # --- the search: exact leaves, against a hand enumeration ----------------------------------------
 @pytest.mark.parametrize(
     ("variant", "band", "case", "objective"),

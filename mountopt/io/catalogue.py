@@ -338,6 +338,7 @@ def _from_toml(path: Path, data: bytes) -> Catalogue:
                 raise error(f"{where}.{key}", missing)
         if not isinstance(values["part"], str):
             raise error(f"{where}.part", f"expected a string, got {values['part']!r}")
+        values["part"] = values["part"].strip()  # as a CSV cell: "A " is part A
         try:
             parts.append(_part(values))
         except InvalidSystemError as exc:
