@@ -313,6 +313,13 @@ def test_a_part_name_is_stripped_as_in_a_csv(tmp_path):
     assert read_catalogue(path).names == ("X-1",)
 
 
+def test_a_catalogue_with_a_byte_order_mark_says_so_as_a_problem_file_does(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + (TOML_HEAD + "compression = 100.0\n").encode())
+    with pytest.raises(ProblemFileError, match="byte-order mark"):
+        read_catalogue(path)
+
+
 # --- the search: exact leaves, against a hand enumeration ----------------------------------------
 @pytest.mark.parametrize(
     ("variant", "band", "case", "objective"),

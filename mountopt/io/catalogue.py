@@ -275,12 +275,9 @@ def _curve_rates(values: dict[str, Any], path: Path, where: str, error: Any) -> 
 
 
 def _from_toml(path: Path, data: bytes) -> Catalogue:
-    from mountopt.io.problem_file import _locate, _parse
+    from mountopt.io.problem_file import _locate, _parse, _text_of
 
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ProblemFileError(path, "", f"not a text file ({exc.reason})") from None
+    text = _text_of(data, path)
     doc = _parse(text, path)
 
     def error(key: str, message: str) -> ProblemFileError:

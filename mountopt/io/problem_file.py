@@ -223,12 +223,17 @@ def _read(source: str | os.PathLike[str]) -> tuple[Path, str]:
         data = path.read_bytes()
     except OSError as exc:
         raise ProblemFileError(path, "", exc.strerror or str(exc)) from None
+    return path, _text_of(data, path)
+
+
+def _text_of(data: bytes, path: object) -> str:
+    """A TOML file's bytes as text: UTF-8 without a byte-order mark (a one-line error)."""
     if data.startswith(b"\xef\xbb\xbf"):
         raise ProblemFileError(
             path, "", "starts with a byte-order mark (UTF-8 BOM): save it as UTF-8 without one"
         )
     try:
-        return path, data.decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ProblemFileError(path, "", f"not a text file ({exc.reason})") from None
 
