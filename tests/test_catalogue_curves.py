@@ -9,6 +9,7 @@ objective among the combinations that pass.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import sys
@@ -318,6 +319,16 @@ def test_a_catalogue_with_a_byte_order_mark_says_so_as_a_problem_file_does(tmp_p
     path.write_bytes(b"\xef\xbb\xbf" + (TOML_HEAD + "compression = 100.0\n").encode())
     with pytest.raises(ProblemFileError, match="byte-order mark"):
         read_catalogue(path)
+
+
+def test_price_without_every_price_names_the_part_with_curves_too(example, parts):
+    """With curves the curve search's refusal came first and blamed the physics ("no bound
+    without physics"); the cause is a part without a price, which the price variant names."""
+    unpriced = Catalogue(
+        tuple(dataclasses.replace(p, price=None) if p.name == "TR-2" else p for p in parts.parts)
+    )
+    with pytest.raises(DesignError, match=r"part TR-2 of catalogue has no price"):
+        RedesignProblem(example, IDLE_BAND, variant="price", catalogue=unpriced, bounds=RATES)
 
 
 # --- the search: exact leaves, against a hand enumeration ----------------------------------------

@@ -281,9 +281,9 @@ class RedesignProblem:
             layout = self.catalogue_layout  # validates same, the mounts and their parts
             set_(self, "allowed_parts", layout.node(self.allowed_parts))
             self._refuse_other_loss_factors(layout)
-            if layout.nonlinear:
-                self._check_curve_search(layout, variant)
-        variant.check(self)
+        variant.check(self)  # first: its own refusal (a part without a price) says the cause
+        if self.catalogue is not None and self.catalogue_layout.nonlinear:
+            self._check_curve_search(self.catalogue_layout, variant)
 
     @staticmethod
     def _refuse_own_solve(variant: Any) -> None:
