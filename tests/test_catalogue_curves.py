@@ -556,6 +556,48 @@ def test_random_curve_catalogues_against_the_hand_enumeration(example, seed):
     assert chosen in passed
 
 
+def sized_parts(parts: Catalogue, sizes=(0.85, 0.95, 1.05, 1.15)) -> Catalogue:
+    """Each shipped part in several sizes (forces, rates, price and rated load times each):
+    5,060 combinations within the example's bounds, more than a node screens whole."""
+    out = []
+    for p in parts.parts:
+        for k in sizes:
+            curve = {
+                a: ForceDeflection(c.deflection, tuple(k * f for f in c.force))
+                for a, c in (p.curve or {}).items()
+            }
+            out.append(
+                Part(
+                    f"{p.name}x{k:g}",
+                    tuple(k * r for r in p.stiffness),
+                    price=round(p.price * k, 2),
+                    max_load=None if p.max_load is None else k * p.max_load,
+                    curve=curve or None,
+                )
+            )
+    return Catalogue(tuple(out), name="sized", currency="EUR")
+
+
+def test_a_curve_search_stopped_at_the_node_limit_with_nothing_found_is_not_infeasible(
+    example, parts
+):
+    """Stopped at ``max_nodes`` before any leaf (5,060 combinations: no enumeration closes
+    it), the search said ``infeasible: no combination of parts meets every criterion`` and
+    blamed NLP relaxations that never ran; the same catalogue has a feasible set. Now
+    ``gap_not_reached`` (not a success, nothing written), saying it is not a proof."""
+    sized = sized_parts(parts)
+    kw = dict(variant="price", catalogue=sized, bounds=RATES, operating_point="idle_torque")
+    short = optimize(example, IDLE_BAND, max_nodes=1, **kw)
+    facts = short.facts.extra["catalogue"]
+    assert facts["combinations"] > 4096 and facts["node_limit"] and facts["enumeration"] is None
+    assert short.status == "gap_not_reached" and not short.success
+    assert "not a proof" in short.message and "node limit" in short.message
+    assert "no combination of parts meets every criterion" not in short.message
+    assert "NLP relaxations" not in short.message
+    full = optimize(example, IDLE_BAND, **kw)
+    assert full.success and full.facts.extra["catalogue"]["certificate"] == "proven"
+
+
 def test_no_passing_combination_is_proven_infeasible_and_not_written(cli, tmp_path):
     out = tmp_path / "none.toml"
     res = cli(

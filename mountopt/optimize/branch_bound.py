@@ -797,6 +797,11 @@ def solve_catalogue(
                 or enum.objective < facts.objective - _tolerance(facts.objective, 0.0)
             )
             found = better or (agrees and facts.objective is not None)
+            if enum.objective is None and facts.objective is None and facts.node_limit:
+                # every combination enumerated and none passes: proven, however short the
+                # search stopped
+                facts.enumeration["closes"] = True
+                facts.certificate = "proven"
             if found and (facts.node_limit or facts.gap):
                 # the search stopped short of its proof (node limit, gap): every combination
                 # was enumerated and checked, so the optimum is known: reported, and said
@@ -829,10 +834,7 @@ def solve_catalogue(
         E = layout.changes_of(combo)
     leaf = problem.replace(allowed_parts=tuple((p,) for p in combo))
     result = leaf.variant_impl.solve(redesign, leaf, options, np.atleast_2d(E), multistart)
-    if result.success and not reached_gap(facts):
-        # the best set found, checked, but not proven within the gap asked: not a success
-        result = result.with_facts(status=st.GAP_NOT_REACHED, success=False)
-    return with_parts(result, layout, combo, facts)
+    return with_parts(stopped_short(result, facts), layout, combo, facts)
 
 
 def _curve_answer(
@@ -866,9 +868,18 @@ def _curve_answer(
                 + ("; ".join(leaf.violations) if leaf is not None else "no candidates")
             )
     result = curve_result(redesign, problem, options, leaf, facts.time_s, t0)
-    if result.success and not reached_gap(facts):
-        result = result.with_facts(status=st.GAP_NOT_REACHED, success=False)
-    return with_parts(result, layout, leaf.combo, facts)
+    return with_parts(stopped_short(result, facts), layout, leaf.combo, facts)
+
+
+def stopped_short(result: OptimizationResult, facts: SearchFacts) -> OptimizationResult:
+    """``gap_not_reached`` (not a success) for a search that stopped before its proof: its
+    best set checked but not within the gap asked, or - at the node limit, with no set found
+    and no enumeration to close it - no set at all: the design reported (the first
+    combination, or relax-and-round's) fails, but that proves nothing of the others."""
+    unproven_none = facts.objective is None and facts.node_limit and facts.certificate != "proven"
+    if (result.success and not reached_gap(facts)) or unproven_none:
+        return result.with_facts(status=st.GAP_NOT_REACHED, success=False)
+    return result
 
 
 def reached_gap(facts: SearchFacts) -> bool:

@@ -15,7 +15,8 @@ status                    meaning
 ``gap_not_reached``       a catalogue search stopped (at its node limit) before its best
                           set was within the asked gap of its lower bound: the best
                           feasible set found (checked) and the gap it reached are
-                          reported, not proven within the gap asked
+                          reported, not proven within the gap asked; or before it found
+                          any feasible set (no proof that none exists)
 ``failed``                any other stop (restoration failure, invalid numbers, ...)
 ========================  ===========================================================
 

@@ -328,8 +328,11 @@ def message(
     search = facts.extra.get("catalogue")
     exact = search.get("exact") if search else None
     starts = exact_text(exact) if exact else starts_text(facts.starts)
+    found_none = bool(search) and search["objective"] is None
     if exact and status == st.INFEASIBLE:
         text = f"infeasible: no combination of parts meets every criterion ({starts})"
+    elif status == st.GAP_NOT_REACHED and found_none:
+        text = f"stopped before any combination of parts met every criterion ({starts})"
     elif status in st.SUCCESS_STATUSES or status == st.GAP_NOT_REACHED:
         # gap_not_reached: the best set found is a checked design, the search's words say
         # what it is not proven to be
@@ -350,7 +353,9 @@ def message(
         )
     if search:
         text += "; " + catalogue_text(search)
-        if status == st.GAP_NOT_REACHED:
+        if status == st.GAP_NOT_REACHED and found_none:
+            text += f"; a larger {names.option('max_nodes')} continues the search"
+        elif status == st.GAP_NOT_REACHED:
             asked = search.get("gap_asked") or 0.0
             text += (
                 f"; the best set found, NOT proven "
@@ -385,6 +390,11 @@ def catalogue_text(search: Mapping[str, Any]) -> str:
     if enum and (enum.get("adopted") or enum.get("closes")):
         had = search.get("search_objective")
         reached = "found none" if had is None else f"reached {had:.6g}"
+        if search["objective"] is None:
+            return (
+                f"no combination of the {n:,} meets every criterion (proven by enumerating "
+                f"them all: the search{stop} had found none; {how})"
+            )
         if not enum.get("adopted"):
             reached = "found the same"
         return (
@@ -396,9 +406,15 @@ def catalogue_text(search: Mapping[str, Any]) -> str:
     if search["objective"] is None:
         if search["certificate"] == "proven" and not search["node_limit"]:
             return f"no combination of the {n:,} meets every criterion (proven; {how})"
+        if search["node_limit"]:
+            return (
+                f"no combination found that meets every criterion (not a proof: the search "
+                f"stopped at the node limit ({search['nodes']:,}) before it had examined "
+                f"every combination; {how})"
+            )
         return (
             f"no combination found that meets every criterion (not a proof: the NLP relaxations "
-            f"are local solves{stop}; {how})"
+            f"are local solves; {how})"
         )
     gap = search["gap"]
     if search["certificate"] == "proven":
