@@ -321,6 +321,16 @@ def test_a_catalogue_with_a_byte_order_mark_says_so_as_a_problem_file_does(tmp_p
         read_catalogue(path)
 
 
+def test_a_bad_part_in_a_catalogue_s_data_names_its_index():
+    """``Catalogue.from_dict`` (a problem's JSON round trip) named ``part.curve...``, not
+    which part."""
+    good = {"name": "A", "stiffness": [1e5, 1e5, 1e5]}
+    bad = {"name": "B", "stiffness": [1e5, 1e5, 1e5]}
+    bad["curve"] = {"lateral": {"deflection": [0.0, 0.001], "force": [0.0, -1.0]}}
+    with pytest.raises(InvalidSystemError, match=r"^parts\[1\]\.curve\.lateral\.force: must be"):
+        Catalogue.from_dict({"parts": [good, bad]})
+
+
 def test_price_without_every_price_names_the_part_with_curves_too(example, parts):
     """With curves the curve search's refusal came first and blamed the physics ("no bound
     without physics"); the cause is a part without a price, which the price variant names."""

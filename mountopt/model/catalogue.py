@@ -256,6 +256,10 @@ class Catalogue:
                 built.append(Part(**dict(p)))
             except TypeError as exc:
                 raise InvalidSystemError(f"parts[{i}]", str(exc)) from None
+            except InvalidSystemError as exc:  # "part.curve.lateral.force": which part
+                raise InvalidSystemError(
+                    f"parts[{i}]" + exc.key[len("part") :], exc.message
+                ) from None
         return cls(
             tuple(built),
             name=str(data.get("name", "catalogue")),
