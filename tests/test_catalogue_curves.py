@@ -9,6 +9,7 @@ objective among the combinations that pass.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import sys
@@ -236,6 +237,110 @@ def test_a_part_s_curve_is_validated_in_the_model_too():
         Part("X", (1e5, 1e5, 1e5), curve={"vertical": {"deflection": [0, 1], "force": [0, 1]}})
 
 
+# --- hostile catalogues (a review's findings: each was a traceback, a silent acceptance or
+# another cause's message before its fix) ---------------------------------------------------
+@pytest.mark.parametrize(
+    ("deflection", "force", "key", "message"),
+    [
+        # mm read as 1e-300 mm: slopes of 1e305 N/m, and scipy's PCHIP overflows inside
+        (
+            "[-4e-300, 0.0, 4e-300, 8e-300]",
+            "[-400.0, 0.0, 400.0, 1000.0]",
+            "deflection",
+            "not finite",
+        ),
+        ("[-1.0, 0.0, 1.0]", "[-1e306, 0.0, 1e306]", "force", "not a finite positive"),
+        ("[-1.0, 0.0, 1e300]", "[-1.0, 0.0, 1e300]", "deflection", "not finite"),
+    ],
+)
+def test_a_curve_that_overflows_floating_point_is_one_line_not_a_traceback(
+    tmp_path, cli, deflection, force, key, message
+):
+    """Tables whose slopes or interpolant overflow (a wrong unit, a typo in an exponent)
+    were a ValueError traceback from scipy or a NaN end slope accepted; now the curve's key,
+    in the model and in the file, without a numpy warning on the way."""
+    path = tmp_path / "huge.toml"
+    curve = f"[parts.curve.compression]\ndeflection = {deflection}\nforce = {force}\n"
+    path.write_text(TOML_HEAD + curve, encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ProblemFileError) as info:
+            read_catalogue(path)
+    text = str(info.value)
+    assert "\n" not in text and text.startswith(f"{path}:")
+    assert f"parts[0].curve.compression.{key}" in text and message in text
+    res = cli(
+        "optimize", EXAMPLE, "--catalogue", path, "--objective", "price", "--band", "13.5", "22"
+    )
+    assert res.code == 2 and res.err.count("\n") == 1 and "Traceback" not in res.err
+    assert f"parts[0].curve.compression.{key}" in res.err
+
+
+@pytest.mark.parametrize(
+    ("given", "message"),
+    [('"soft"', "expected a number, got 'soft'"), ("nan", "must be finite"),
+     ("-80.0", "must not be negative"), ("true", "expected a number, got True")],
+)  # fmt: skip
+def test_a_rate_on_a_curve_axis_that_is_not_a_rate_is_refused(tmp_path, given, message):
+    """The curve replaces a rate given on its axis - a number that differs, with a warning -
+    but a word, NaN or a negative rate was dropped silently (or with that warning): now
+    refused as on an axis without a curve, naming the part's key and line (a problem file's
+    mount alike)."""
+    path = tmp_path / "bad.toml"
+    body = f"compression = {given}\n[parts.curve.compression]\ndeflection = [0.0, 4.0]\n"
+    path.write_text(TOML_HEAD + body + "force = [0.0, 400.0]\n", encoding="utf-8")
+    with pytest.raises(ProblemFileError) as info:
+        read_catalogue(path)
+    assert str(info.value).startswith(f"{path}:8: parts[0].compression: {message}")
+    problem = mountopt.shipped_problems()[EXAMPLE].read_text(encoding="utf-8")
+    first = "stiffness = [130000.0,"
+    assert first in problem
+    bad = tmp_path / "bad_problem.toml"
+    bad.write_text(problem.replace(first, f"stiffness = [{given},", 1), encoding="utf-8")
+    with pytest.raises(ProblemFileError, match=r"mounts\[0\]\.stiffness\[0\].*" + message[:12]):
+        mountopt.load_problem(bad)
+
+
+def test_a_part_name_is_stripped_as_in_a_csv(tmp_path):
+    """``"X-1 "`` and ``"X-1"`` were two parts in a TOML catalogue (one in a CSV, which strips
+    its cells) that every report shows alike: now the same part, listed twice."""
+    path = tmp_path / "names.toml"
+    twice = TOML_HEAD.replace('"X-1"', '"X-1 "') + "compression = 100.0\n"
+    twice += '[[parts]]\npart = "X-1"\ncompression = 90.0\nlateral = 50.0\nfore_aft = 50.0\n'
+    path.write_text(twice, encoding="utf-8")
+    with pytest.raises(ProblemFileError, match=r"names\.toml:10: part: part 'X-1' is listed twice"):
+        read_catalogue(path)
+    path.write_text(TOML_HEAD.replace('"X-1"', '" X-1  "') + "compression = 100.0\n")
+    assert read_catalogue(path).names == ("X-1",)
+
+
+def test_a_catalogue_with_a_byte_order_mark_says_so_as_a_problem_file_does(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + (TOML_HEAD + "compression = 100.0\n").encode())
+    with pytest.raises(ProblemFileError, match="byte-order mark"):
+        read_catalogue(path)
+
+
+def test_a_bad_part_in_a_catalogue_s_data_names_its_index():
+    """``Catalogue.from_dict`` (a problem's JSON round trip) named ``part.curve...``, not
+    which part."""
+    good = {"name": "A", "stiffness": [1e5, 1e5, 1e5]}
+    bad = {"name": "B", "stiffness": [1e5, 1e5, 1e5]}
+    bad["curve"] = {"lateral": {"deflection": [0.0, 0.001], "force": [0.0, -1.0]}}
+    with pytest.raises(InvalidSystemError, match=r"^parts\[1\]\.curve\.lateral\.force: must be"):
+        Catalogue.from_dict({"parts": [good, bad]})
+
+
+def test_price_without_every_price_names_the_part_with_curves_too(example, parts):
+    """With curves the curve search's refusal came first and blamed the physics ("no bound
+    without physics"); the cause is a part without a price, which the price variant names."""
+    unpriced = Catalogue(
+        tuple(dataclasses.replace(p, price=None) if p.name == "TR-2" else p for p in parts.parts)
+    )
+    with pytest.raises(DesignError, match=r"part TR-2 of catalogue has no price"):
+        RedesignProblem(example, IDLE_BAND, variant="price", catalogue=unpriced, bounds=RATES)
+
+
 # --- the search: exact leaves, against a hand enumeration ----------------------------------------
 @pytest.mark.parametrize(
     ("variant", "band", "case", "objective"),
@@ -459,6 +564,48 @@ def test_random_curve_catalogues_against_the_hand_enumeration(example, seed):
     assert r.success and r.penalties.objective == pytest.approx(min(passed.values()), rel=1e-12)
     chosen = tuple(catalogue.index(r.to_dict()["catalogue"][m]) for m in example.mount_names)
     assert chosen in passed
+
+
+def sized_parts(parts: Catalogue, sizes=(0.85, 0.95, 1.05, 1.15)) -> Catalogue:
+    """Each shipped part in several sizes (forces, rates, price and rated load times each):
+    5,060 combinations within the example's bounds, more than a node screens whole."""
+    out = []
+    for p in parts.parts:
+        for k in sizes:
+            curve = {
+                a: ForceDeflection(c.deflection, tuple(k * f for f in c.force))
+                for a, c in (p.curve or {}).items()
+            }
+            out.append(
+                Part(
+                    f"{p.name}x{k:g}",
+                    tuple(k * r for r in p.stiffness),
+                    price=round(p.price * k, 2),
+                    max_load=None if p.max_load is None else k * p.max_load,
+                    curve=curve or None,
+                )
+            )
+    return Catalogue(tuple(out), name="sized", currency="EUR")
+
+
+def test_a_curve_search_stopped_at_the_node_limit_with_nothing_found_is_not_infeasible(
+    example, parts
+):
+    """Stopped at ``max_nodes`` before any leaf (5,060 combinations: no enumeration closes
+    it), the search said ``infeasible: no combination of parts meets every criterion`` and
+    blamed NLP relaxations that never ran; the same catalogue has a feasible set. Now
+    ``gap_not_reached`` (not a success, nothing written), saying it is not a proof."""
+    sized = sized_parts(parts)
+    kw = dict(variant="price", catalogue=sized, bounds=RATES, operating_point="idle_torque")
+    short = optimize(example, IDLE_BAND, max_nodes=1, **kw)
+    facts = short.facts.extra["catalogue"]
+    assert facts["combinations"] > 4096 and facts["node_limit"] and facts["enumeration"] is None
+    assert short.status == "gap_not_reached" and not short.success
+    assert "not a proof" in short.message and "node limit" in short.message
+    assert "no combination of parts meets every criterion" not in short.message
+    assert "NLP relaxations" not in short.message
+    full = optimize(example, IDLE_BAND, **kw)
+    assert full.success and full.facts.extra["catalogue"]["certificate"] == "proven"
 
 
 def test_no_passing_combination_is_proven_infeasible_and_not_written(cli, tmp_path):
