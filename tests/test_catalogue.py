@@ -246,6 +246,51 @@ def test_the_hooks_on_a_point_are_the_design_s_own_check(v6):
     assert DesignBox(E - 1, E + 1).change_bound().tolist() == [1.0]
 
 
+@settings(max_examples=20, deadline=None)
+@given(seed=hs.integers(0, 2**31), sep=hs.floats(0.2, 4.0))
+def test_a_separation_proven_impossible_over_a_box_holds_for_every_design_in_it(seed, sep):
+    """A box proven to break --min-separation holds no design that meets it: adjacent modes
+    of any design in the box are at most f_upper[k + 1] - f_lower[k] apart."""
+    from mountopt.analysis.batch import frequencies_batch
+    from mountopt.criteria import MinSeparation
+
+    rng = np.random.default_rng(seed)
+    v6 = mountopt.load_problem("v6_diesel")
+    lo = v6.rates * rng.uniform(0.5, 1.0, size=v6.rates.shape)
+    hi = lo * rng.uniform(1.0, 1.5, size=v6.rates.shape)
+    inside = lo + (hi - lo) * rng.uniform(size=(300, *lo.shape))
+    f = frequencies_batch(v6, rates=np.concatenate([[lo], [hi], inside]))
+    c = MinSeparation(sep)
+    values = RedesignProblem(v6, V6_BAND, constraints=[c]).parameter_values()
+    E = np.zeros((1, 3))
+    proven = c.infeasible_within(DesignBox(E, E, f[:1], f[1:2]), values)[0]
+    meets = (np.diff(f[2:], axis=1) >= sep).all(axis=1)
+    if proven:
+        assert not meets.any()
+    # on a box that is one design it is that design's check
+    one = c.infeasible_within(DesignBox(E, E, f[2:3], f[2:3]), values)[0]
+    assert one == (not meets[0])
+
+
+@pytest.mark.slow
+def test_an_impossible_separation_is_proven_without_an_nlp_per_combination(cli):
+    """The generator set's 160,000 combinations with --min-separation 8: no combination has
+    its modes 8 Hz apart, proven by the box bound of every combination (before it, each
+    combination the band let through went to an NLP, one after another: over 10 minutes)."""
+    r = cli(
+        "optimize", "genset_eight_mounts", "--band", "17.7", "35", "--catalogue",
+        "genset_parts", "--objective", "price", "--same", "1_left=2_right", "3_left=4_right",
+        "5_left=6_right", "7_left=8_right", "--min-separation", "8", "--max-nodes", "1",
+        "--json",
+    )  # fmt: skip
+    data = json.loads(r.out)
+    facts = data["summary"]["extra"]["catalogue"]
+    assert r.code == 1 and data["status"] == "infeasible", r.err
+    assert facts["certificate"] == "proven" and facts["parts"] is None
+    assert facts["enumeration"]["agrees"] and facts["enumeration"]["objective"] is None
+    assert facts["enumeration"]["checked"] == 0  # screened out, none through the NLP
+
+
 # --- the search ----------------------------------------------------------------------------------
 def test_v6_price_fixed_geometry_equals_enumerating_all_20736(v6, v6_parts):
     """The issue's first "What to show": the V-6, 12 parts, fixed geometry, the cheapest parts

@@ -218,6 +218,18 @@ class MinSeparation(Criterion):
             for k, g in enumerate(gaps)
         ]
 
+    def infeasible_within(self, box: Any, values: ParameterValues) -> np.ndarray | None:
+        """A pair of adjacent modes closer than ``hz`` in every design: the gap of sorted
+        modes ``k`` and ``k + 1`` is at most ``f_upper[k + 1] - f_lower[k]`` over the box (on
+        a box that is one design, its own gaps: the check's tolerance). Without it a
+        catalogue search would take every combination the other criteria pass through the
+        NLP's full check, one after another."""
+        if not box.knows_frequencies:
+            return None
+        sep = float(values[self.limit])
+        widest = box.f_upper[:, 1:] - box.f_lower[:, :-1]
+        return (widest < sep * (1 - FREQ_RTOL) - 1e-9).any(axis=1)
+
     def draw_check(self, values: ParameterValues) -> Any:
         """Per draw: every pair of adjacent frequencies ``hz`` apart."""
         sep = float(values[self.limit])
