@@ -1,6 +1,7 @@
 """Redesign for transmitted force: the force variant, --max-force, grid honesty, the sweep."""
 
 import json
+from importlib import resources
 
 import numpy as np
 import pytest
@@ -72,8 +73,11 @@ def test_reported_peak_comes_from_the_fine_grid(force_same_size):
 def test_coarse_grid_is_refined(idle):
     """With 4 grid points the optimiser hides the peak between them; the fine check finds it,
     the grid's points move there (same size: no new build) and the problem is solved again
-    until the grid agrees."""
-    r = optimize(idle, variant="force", max_size=2.0, grid_points=4, starts=2)
+    until the grid agrees. (The lifted form: the modal form's optimum on this grid, 7.73 N
+    against 8.24 N, peaks on the range's end, a grid point, and needs no refinement.)"""
+    r = optimize(
+        idle, variant="force", max_size=2.0, grid_points=4, starts=2, response_form="lifted"
+    )
     assert r.success
     assert r.response.refinements >= 1
     assert r.response.nlp_points == 4
@@ -157,7 +161,10 @@ def test_force_with_band_clears_it(idle):
 
 
 def test_lifted_response_disagreeing_with_numpy_is_check_failed(idle, monkeypatch):
-    redesign = Redesign(RedesignProblem(idle, variant="force", max_size=1.0))
+    from mountopt.optimize import SolverOptions
+
+    problem = RedesignProblem(idle, variant="force", max_size=1.0)
+    redesign = Redesign(problem, options=SolverOptions(response_form="lifted"))
     real = redesign.nlp.solve
 
     def lying(*args, **kwargs):
@@ -218,9 +225,9 @@ def test_force_sweep_front(idle, tmp_path):
     assert np.all(np.diff(peaks) <= 1e-3 * peaks[:-1])
     assert np.all(t["S"] <= t["max_size"] * (1 + 1e-6) + 1e-7)
     for _, row in t.iterrows():
-        assert row["response_value"] == pytest.approx(
-            fine_peak(row_system(row, r.spec), points=201), rel=1e-9
-        )
+        # the check's grid (401 points) samples the peak a 4001-point grid finds (1e-5 here)
+        finer = fine_peak(row_system(row, r.spec), points=4001)
+        assert finer * (1 - 1e-4) <= row["response_value"] <= finer * (1 + 1e-9)
     # S <= 0 is met to IPOPT's tolerance (S ~ 1e-8, |E| ~ 1e-4): the force moves to first
     # order in E, a few 1e-4 of itself at most
     assert peaks[0] == pytest.approx(fine_peak(idle, points=201), rel=1e-3)
@@ -237,3 +244,92 @@ def test_symbolic_response_form_passes_the_same_check(idle):
     assert symbolic.success, symbolic.message
     assert symbolic.response.value < 0.8 * symbolic.response.initial_value
     assert float(np.sum(symbolic.E**2)) <= 1.0 * (1 + 1e-6)
+
+
+# --- the modal response form ---------------------------------------------------------------
+def _grid_measure_at(nlp, problem, E, settings):
+    """The NLP's response expressions on its grid at the design ``E``, every lifted variable
+    at its start: eigh's eigenpairs (converged), the lifted form's motion by numpy's solve."""
+    values = nlp.values_for(problem)
+    x, p, _ = nlp.start_vector(E, values)
+    return np.array(nlp.grid_measure_function(settings)(x, p)).ravel()
+
+
+@pytest.mark.parametrize("measure", ["rss", "resultant", "acceleration"])
+def test_modal_form_equals_the_lifted_at_random_designs(idle, measure):
+    """Where the damping is proportional the modes diagonalise K*(w) = (1 + i eta) K: the
+    modal form's explicit responses equal the lifted form's (and numpy's, independently) at
+    any design, to round-off."""
+    from mountopt.optimize import SolverOptions
+    from mountopt.optimize.check import CheckedDesign
+    from mountopt.optimize.nlp import RedesignNLP
+    from mountopt.optimize.response_block import measure_values
+
+    problem = RedesignProblem(idle, variant="force", max_size=50.0, measure=measure)
+    settings = problem.response_settings()
+    modal = RedesignNLP(problem, SolverOptions(response_form="modal"))
+    lifted = RedesignNLP(problem, SolverOptions(response_form="lifted"))
+    assert modal.context.response(settings).form == "modal"
+    # no variables per slot (the RSS's 6x6 Gram matrix: 21 for all slots)
+    assert modal.n_variables <= lifted.n_variables - 12 * settings.points + 21
+    space = problem.space
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        E = rng.uniform(np.maximum(space.lower, -3.0), np.minimum(space.upper, 3.0))
+        m = _grid_measure_at(modal, problem, E, settings)
+        ref = _grid_measure_at(lifted, problem, E, settings)
+        numpy = measure_values(
+            CheckedDesign(space, E, settings).response(settings, "nlp"), settings
+        )
+        assert np.max(np.abs(m - ref)) <= 1e-9 * np.max(ref)
+        assert np.max(np.abs(m - numpy)) <= 1e-9 * np.max(numpy)
+
+
+@pytest.mark.xdist_group("force_optima")  # one worker runs the optima
+def test_modal_and_lifted_forms_reach_the_same_optimum(idle, force_same_size):
+    """The default form on v6_diesel_idle is modal (one loss factor 0.1); the lifted form
+    from the same starts reaches the same peak on the fine grid, every start succeeding."""
+    from mountopt.optimize import SolverOptions
+
+    problem = force_same_size.problem
+    redesign = Redesign(problem)
+    assert redesign.nlp.context.response(problem.response_settings()).form == "modal"
+    lifted = Redesign(problem, options=SolverOptions(response_form="lifted")).solve(starts=10)
+    assert lifted.success and force_same_size.success
+    assert force_same_size.peak_force_n == pytest.approx(lifted.peak_force_n, rel=1e-5)
+    assert force_same_size.peak_force_n == pytest.approx(fine_peak(force_same_size.final), rel=1e-3)
+    assert (force_same_size.starts["status"] == "optimal").sum() == (
+        lifted.starts["status"] == "optimal"
+    ).sum()
+
+
+def test_modal_form_is_refused_without_proportional_damping(idle, cli, tmp_path):
+    """One mount's loss factor changed: K* is no longer (1 + i eta) K, the modes do not
+    diagonalise it; "auto" builds the lifted form, an explicit "modal" says why not."""
+    from mountopt.errors import DesignError
+    from mountopt.optimize import SolverOptions
+    from mountopt.optimize.response_block import proportional_loss_factor
+
+    mounts = list(idle.mounts)
+    mounts[0] = mounts[0].replace(loss_factor=(0.2, 0.2, 0.2))
+    uneven = idle.replace(mounts=tuple(mounts))
+    assert proportional_loss_factor(uneven) == (None, "the loss factors differ (0.1 to 0.2)")
+    damped = list(idle.mounts)
+    damped[1] = damped[1].replace(damping=(0.0, 0.0, 50.0))
+    viscous = idle.replace(mounts=tuple(damped))
+    assert proportional_loss_factor(viscous)[1] == "mount 2 has viscous damping"
+    problem = RedesignProblem(uneven, variant="force", max_size=1.0, grid_points=3)
+    auto = Redesign(problem)
+    assert auto.nlp.context.response(problem.response_settings()).form == "lifted"
+    with pytest.raises(DesignError, match="modal response form needs proportional damping, but "
+                       "the loss factors differ"):  # fmt: skip
+        Redesign(problem, options=SolverOptions(response_form="modal"))
+    with pytest.raises(DesignError, match="unknown response form 'modl'; did you mean 'modal'"):
+        SolverOptions(response_form="modl")
+    text = (resources.files("mountopt.problems") / "v6_diesel_idle.toml").read_text()
+    uneven_file = tmp_path / "uneven.toml"
+    uneven_file.write_text(text.replace("loss_factor = 0.1", "loss_factor = 0.2", 1))
+    r = cli("optimize", str(uneven_file), "--variant", "force", "--max-size", "1",
+            "--response-form", "modal")  # fmt: skip
+    assert r.code == 2 and len(r.err.strip().splitlines()) == 1, r.err
+    assert "the loss factors differ (0.1 to 0.2)" in r.err and "use lifted" in r.err

@@ -440,10 +440,10 @@ def case_response(points: int) -> list[dict[str, Any]]:
 
 
 def case_force(
-    n_starts: int, seed: int, forms: Sequence[str] = ("lifted", "symbolic")
+    n_starts: int, seed: int, forms: Sequence[str] = ("modal", "lifted", "symbolic")
 ) -> list[Method]:
     """9: the force redesign (peak RSS mount force over idle, S limited to the clear-band
-    redesign's), mountopt lifted and symbolic against SLSQP with finite differences, from the
+    redesign's), mountopt's response forms against SLSQP with finite differences, from the
     same starts; every answer checked on the fine grid."""
     from mountopt.bench.baseline import ScipyForceRedesign
     from mountopt.io.problem_file import load_problem
@@ -933,8 +933,8 @@ for _case in (
         "force redesign",
         "optimizers",
         case_force,
-        {"n_starts": 2, "forms": ("lifted",)},
-        {"n_starts": 10, "forms": ("lifted", "symbolic")},
+        {"n_starts": 2, "forms": ("modal", "lifted")},
+        {"n_starts": 10, "forms": ("modal", "lifted", "symbolic")},
     ),
     # --quick cuts DE to 20 generations (~10 s): the full run gives it 300
     Case(

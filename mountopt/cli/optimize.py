@@ -49,6 +49,17 @@ def _arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="compile the NLP with the system C compiler (cached on disk: once per machine)",
     )
+    from mountopt.optimize.response_block import AUTO_FORM, FORMS
+
+    p.add_argument(
+        "--response-form",
+        choices=(AUTO_FORM, *FORMS),
+        default=None,
+        help="the forced response in the NLP: modal (explicit in the modes; exact with one "
+        "loss factor and nothing else damping or frequency-dependent), lifted, symbolic; "
+        f"default {SolverOptions.default('response_form')}: modal where exact for the RSS, "
+        "else lifted",
+    )
     p.add_argument(
         "--max-iter",
         type=int,
@@ -275,6 +286,7 @@ def run(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "gap": None if args.gap is None else args.gap / 100.0,
         "max_nodes": args.max_nodes,
+        "response_form": args.response_form,
     }
     solver = {k: v for k, v in given.items() if v is not None}
     result = optimize(

@@ -244,7 +244,7 @@ class NLPContext:
         self.extra_rows: list[tuple[Any, float, float]] = []
         self.size: Any = None  # S(E), set by RedesignNLP before the criteria are built
         self.problem: Any = None  # the RedesignProblem being built
-        self.response_form = "lifted"
+        self.response_form = SolverOptions.default("response_form")
         self._params: dict[NLPParameter, Any] = {}
         self._mode_frequencies: Any = None
         self._derived: list[Callable[[Any], Mapping[NLPParameter, Any]]] = []
@@ -307,7 +307,8 @@ class NLPContext:
         return out
 
     def response(self, settings: Any) -> Any:
-        """The lifted forced response on ``settings``'s grid (one block per grid)."""
+        """The forced response on ``settings``'s grid (one block per grid), in the form
+        :attr:`response_form` resolves to."""
         from mountopt.optimize.response_block import ResponseBlock
 
         # frequencies, loads and rates are parameters: one block per grid size and excitation
@@ -400,6 +401,32 @@ class NLPContext:
         sym = ca.SX.sym(name, n)
         self.variables.append((sym, start))
         return sym
+
+    def start_function(
+        self,
+        name: str,
+        exprs: Any,
+        variables: list[tuple[Any, Callable[[np.ndarray, np.ndarray], np.ndarray]]],
+    ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """``(E0, p) ->`` the expressions at a start, for the start of a variable defined by
+        them: the eigen blocks' pairs at their start (eigh at ``E0``) and ``variables`` (lifted
+        ones, ``(symbol, start)``) at their own start values.
+
+        The function is built at the first call (when every parameter and block exists) and
+        kept: built anew it took 45 ms of every force start."""
+        import casadi as ca
+
+        cache: dict[str, Any] = {}
+
+        def at_start(E0: np.ndarray, p: np.ndarray) -> np.ndarray:
+            if "fn" not in cache:
+                inputs = [self.E, *[b.variables for b in self.blocks], *[v for v, _ in variables]]
+                cache["fn"] = ca.Function(name, [*inputs, self.p], [ca.vertcat(*exprs)])
+            values = [b.start(E0, p) for b in self.blocks]
+            values += [np.asarray(f(E0, p), dtype=float) for _, f in variables]
+            return np.asarray(cache["fn"](E0, *values, p), dtype=float).ravel()
+
+        return at_start
 
     def add_equalities(self, expr: Any) -> None:
         """Equations ``expr = 0`` that define lifted variables (scaled to order one)."""

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from mountopt.errors import DesignError, check_count
+from mountopt.errors import DesignError, check_count, did_you_mean
 from mountopt.model.validate import nonnegative
 from mountopt.optimize.flags import field_default
 
@@ -87,9 +87,12 @@ class SolverOptions:
         Overrides of IPOPT's settings (``ipopt.`` prefix as in CasADi).
     verbose : bool
         Show IPOPT's banner and iteration log.
-    response_form : {"lifted", "symbolic"}
-        The forced response in the NLP: lifted variables with the block equations as
-        constraints (default), or a symbolic 12x12 solve (see the benchmark).
+    response_form : {"auto", "modal", "lifted", "symbolic"}
+        The forced response in the NLP (:mod:`mountopt.optimize.response_block`): "modal",
+        explicit in the lifted eigenpairs, exact with proportional damping only; "lifted"
+        variables with the block equations as constraints; a "symbolic" 12x12 solve.
+        "auto" (default): modal where it is exact and the measure is the RSS, else lifted
+        (:func:`~mountopt.optimize.response_block.resolve_form`; see the benchmark).
     jobs : int
         Worker processes for the starts (1: in this process). Each start's answer does not
         depend on where it ran.
@@ -117,7 +120,7 @@ class SolverOptions:
     hessian: str = _build("exact")
     ipopt_options: Mapping[str, Any] = _build(default_factory=dict)
     verbose: bool = _build(False)
-    response_form: str = _build("lifted")
+    response_form: str = _build("auto")
     jobs: int = 1
     max_iter: int = _build(DEFAULT_MAX_ITER)
     max_wall_time_s: float = _build(DEFAULT_MAX_WALL_TIME_S)
@@ -131,6 +134,13 @@ class SolverOptions:
         if not isinstance(self.ipopt_options, Mapping):
             raise DesignError(f"ipopt_options: expected a mapping, got {self.ipopt_options!r}")
         object.__setattr__(self, "ipopt_options", dict(self.ipopt_options))
+        from mountopt.optimize.response_block import AUTO_FORM, FORMS
+
+        if self.response_form not in (AUTO_FORM, *FORMS):
+            raise DesignError(
+                f"unknown response form {self.response_form!r}"
+                + did_you_mean(self.response_form, (AUTO_FORM, *FORMS))
+            )
         check_count("jobs", self.jobs)
         check_count("max_iter", self.max_iter, MAX_ITER_LIMIT, "IPOPT counts in a C int")
         nonnegative("max_wall_time_s", self.max_wall_time_s, positive=True)

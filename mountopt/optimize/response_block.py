@@ -15,7 +15,18 @@ parameters, so one build serves any operating range with the same number of poin
 function is smooth; CasADi gives IPOPT exact first and second derivatives.
 
 ``form="symbolic"`` instead solves the 12x12 real system inside the expression graph
-(``casadi.solve``), with no extra variables; the benchmark compares the two.
+(``casadi.solve``), with no extra variables; the benchmark compares the forms.
+
+``form="modal"`` is exact where the damping is proportional (:func:`proportional_loss_factor`:
+one loss factor ``eta`` on every mount axis, no viscous damping, no ``dynamic`` tables, no
+series supports, no curves). Then ``K*(w) = (1 + i eta) K`` and the main eigen block's lifted
+pairs diagonalise it: with ``A = L^-1 K L^-T / s = V diag(mu) V^T`` and ``lambda = s mu``,
+
+    x(w) = L^-T V diag(1 / ((1 + i eta) lambda_j - w^2)) V^T L^-1 Q(w),
+
+explicit in ``(V, mu)`` (each ``1 / (a + i b)`` as ``(a - i b) / (a^2 + b^2)``): no variables
+or equations per grid slot. The mount forces follow as in the other forms; the RSS is
+``z^H G z`` in each slot's modal coordinates ``z`` with one Gram matrix ``G`` for all slots.
 
 The measures (:data:`MEASURES`, :attr:`ResponseSettings.definition`): ``rss`` is
 ``sum |F_ia|^2`` over every mount axis's amplitude, explicit. The vector measures
@@ -43,6 +54,7 @@ from mountopt.model.system import MountSystem
 from mountopt.optimize.parameters import NLPParameter
 
 __all__ = [
+    "AUTO_FORM",
     "FINE_FACTOR",
     "FORMS",
     "MEASURES",
@@ -51,6 +63,8 @@ __all__ = [
     "ResponseSettings",
     "local_maxima",
     "measure_values",
+    "proportional_loss_factor",
+    "resolve_form",
     "statistic_of",
 ]
 
@@ -63,7 +77,60 @@ FINE_MIN_POINTS = 401
 #: refinement doubles them up to 5 times from the default 21).
 MAX_NLP_GRID_POINTS = 2000
 STATISTICS = ("peak", "mean_square")
-FORMS = ("lifted", "symbolic")
+#: The response forms (:class:`ResponseBlock`); :data:`AUTO_FORM` picks one
+#: (:func:`resolve_form`).
+FORMS = ("modal", "lifted", "symbolic")
+AUTO_FORM = "auto"
+
+
+def proportional_loss_factor(system: MountSystem) -> tuple[float | None, str]:
+    """The one loss factor ``eta`` of a system whose damping is proportional,
+    ``K*(w) = (1 + i eta) K`` at every frequency, or ``(None, why not)``.
+
+    Examples
+    --------
+    >>> from mountopt.io.problem_file import load_problem
+    >>> proportional_loss_factor(load_problem("v6_diesel_idle"))
+    (0.1, '')
+    """
+    if system.has_curves:
+        return None, "the mounts' force-deflection curves make the modes depend on the load"
+    if system.has_tables:
+        return None, "a mount has frequency-dependent rates (dynamic)"
+    if system.supports is not None:
+        return None, "a mount sits on a compliant support (support_stiffness)"
+    for m in system.mounts:
+        if np.any(np.asarray(m.damping, dtype=float) != 0.0):
+            return None, f"mount {m.name} has viscous damping"
+    eta = np.array([np.broadcast_to(m.loss_factor, 3) for m in system.mounts], dtype=float)
+    if np.any(eta != eta.flat[0]):
+        return None, f"the loss factors differ ({eta.min():g} to {eta.max():g})"
+    return float(eta.flat[0]), ""
+
+
+def resolve_form(system: MountSystem, form: str, vector: bool = False) -> str:
+    """The response form to build: :data:`AUTO_FORM` is "modal" where that is exact and the
+    measure is the RSS, else "lifted"; an explicit "modal" where it is not exact is a
+    :class:`DesignError` saying why.
+
+    Why not for a vector measure (``vector``): its epigraph rows converged worse on the modal
+    form (v6_diesel_idle, resultant, S <= 1, 2 starts: neither converged in 200 iterations,
+    24 s; the lifted form 1 of 2, 7 s)."""
+    if form == AUTO_FORM:
+        exact = proportional_loss_factor(system)[0] is not None
+        return "modal" if exact and not vector else "lifted"
+    if form not in FORMS:
+        raise DesignError(
+            f"unknown response form {form!r}" + did_you_mean(form, (*FORMS, AUTO_FORM))
+        )
+    if form == "modal":
+        why = proportional_loss_factor(system)[1]
+        if why:
+            raise DesignError(
+                f"the modal response form needs proportional damping, but {why} in "
+                f"{system.name}: use lifted (or auto)"
+            )
+    return form
 
 
 @dataclass(frozen=True)
@@ -211,19 +278,82 @@ def _slot_rates(
     return re, im
 
 
-class ResponseBlock:
-    """Lifted forced responses at every grid slot of a design space (see the module docs)."""
+class _ModalMotion:
+    """The C.G. motion of one slot from the main eigen block's lifted pairs (form "modal",
+    see the module docs): ``(w, Q_r, Q_i) -> (x_r, x_i)``, CasADi expressions; it keeps each
+    slot's modal coordinates ``z`` for the RSS (:meth:`gram`)."""
 
-    def __init__(self, ctx: Any, settings: ResponseSettings, form: str = "lifted") -> None:
+    def __init__(self, ctx: Any, eta: float) -> None:
+        import casadi as ca
+
+        block = ctx.main
+        self.ctx, self.V, self.eta = ctx, block.V, eta
+        self.lam = block.scale * block.mu  # physical eigenvalues omega_j^2
+        self.linv = ca.DM(ctx.linv)
+        self.z: list[tuple[Any, Any]] = []
+        self.rates: tuple[Any, Any, Any] | None = None  # maps, Re k, Im k (for the RSS)
+        self._gram: Any = None
+
+    def __call__(self, w: Any, qr: Any, qi: Any) -> tuple[Any, Any]:
+        V, lam = self.V, self.lam
+        pr, pi = V.T @ (self.linv @ qr), V.T @ (self.linv @ qi)  # modal loads
+        a, b = lam - w**2, self.eta * lam  # (1 + i eta) lambda_j - w^2 = a + i b
+        d = a * a + b * b
+        zr, zi = (pr * a + pi * b) / d, (pi * a - pr * b) / d
+        self.z.append((zr, zi))
+        return self.linv.T @ (V @ zr), self.linv.T @ (V @ zi)
+
+    def gram(self) -> Any:
+        """``G = V^T W V`` with ``W = L^-1 (sum_i D_i^T diag(|k_i|^2) D_i) L^-T``: every
+        slot's RSS is ``z^H G z``, one 6x6 matrix for all slots (the rates are the same at
+        every frequency).
+
+        ``W``'s upper triangle is lifted (21 variables, ``W(E) = W`` as scaled equations), as
+        :meth:`~mountopt.optimize.nlp.NLPContext.stiffness` lifts ``K`` for many mounts: the
+        design variables then reach the slots only through ``W``. Measured on the force
+        redesign of v6_diesel_idle: the Jacobian 253k instructions instead of 303k, the
+        Hessian 479k instead of 501k.
+        """
+        import casadi as ca
+
+        if self._gram is not None:
+            return self._gram
+        ctx, (maps, kr, ki) = self.ctx, self.rates
+        n = len(maps)
+        k2 = sum((maps[i].T @ ca.diag(kr[i] ** 2 + ki[i] ** 2) @ maps[i] for i in range(n)), 0)
+        w = self.linv @ k2 @ self.linv.T
+        iu = np.triu_indices(6)
+        upper = ca.vertcat(*[w[i, j] for i, j in zip(*iu, strict=True)])
+        # scales: W at the start design (numpy), entries no smaller than 1e-3 of the largest
+        system = ctx.space.system
+        maps0 = np.array(deflection_maps(system.positions, system.orientations, system.body.cg))
+        rates2 = system.rates**2 * (1.0 + self.eta**2)
+        w0 = ctx.linv @ np.einsum("na,naj,nak->jk", rates2, maps0, maps0) @ ctx.linv.T
+        scale = np.maximum(np.abs(w0[iu]), 1e-3 * float(np.abs(w0).max()))
+        at_start = ctx.start_function("gram_start", [upper], [])
+        lifted = ctx.add_variables("gram", 21, lambda E0, p: at_start(E0, p) / scale)
+        ctx.add_equalities(upper / ca.DM(scale) - lifted)
+        entries = lifted * ca.DM(scale)
+        W = ca.SX.zeros(6, 6)
+        for k, (i, j) in enumerate(zip(*iu, strict=True)):
+            W[i, j] = W[j, i] = entries[k]
+        self._gram = self.V.T @ W @ self.V
+        return self._gram
+
+
+class ResponseBlock:
+    """Forced responses at every grid slot of a design space, in one of :data:`FORMS` or
+    :data:`AUTO_FORM` (see the module docs)."""
+
+    def __init__(self, ctx: Any, settings: ResponseSettings, form: str = AUTO_FORM) -> None:
         import casadi as ca
 
         from mountopt.analysis.response import frequency_response, harmonics
 
-        if form not in FORMS:
-            raise DesignError(f"unknown response form {form!r}" + did_you_mean(form, FORMS))
-        self.settings, self.form = settings, form
         space = ctx.space
         system: MountSystem = space.system
+        form = resolve_form(system, form, settings.is_vector)
+        self.settings, self.form = settings, form
         if settings.mount is not None and settings.mount not in system.mount_names:
             raise DesignError(
                 f"unknown mount {settings.mount!r}"
@@ -258,6 +388,8 @@ class ResponseBlock:
         y = ctx.add_variables(f"{tag}_x", 12 * slots, self._start) if form == "lifted" else None
         self._y = y
         self._ctx = ctx
+        modal = _ModalMotion(ctx, proportional_loss_factor(system)[0]) if form == "modal" else None
+        self._modal = modal
         self.slots: list[tuple[Any, Any, Any, list[Any], list[Any]]] = []  # w, xr, xi, F_r, F_i
         for s_i in range(slots):
             w = w_all[s_i]
@@ -269,6 +401,9 @@ class ResponseBlock:
             if form == "lifted":
                 xr = self.x_scale[s_i] * y[12 * s_i : 12 * s_i + 6]
                 xi = self.x_scale[s_i] * y[12 * s_i + 6 : 12 * s_i + 12]
+            elif form == "modal":
+                xr, xi = modal(w, qr, qi)
+                modal.rates = modal.rates or (maps, kr, ki)  # the same at every slot
             else:
                 km_r = sum(
                     (maps[i].T @ ca.diag(kr[i]) @ maps[i] for i in range(n)), ca.SX.zeros(6, 6)
@@ -290,7 +425,7 @@ class ResponseBlock:
                 fi_all.append(fi)
                 res_r = res_r + maps[i].T @ fr
                 res_i = res_i + maps[i].T @ fi
-            if form == "lifted":
+            if form == "lifted":  # the other forms' motion solves them already
                 ctx.add_equalities(ca.vertcat(res_r, res_i) / self.q_scale[s_i])
             self.slots.append((w, xr, xi, fr_all, fi_all))
         self._measures: dict[Any, list[Any]] = {}
@@ -345,6 +480,9 @@ class ResponseBlock:
         import casadi as ca
 
         scale = self.m_scale(settings)
+        if not settings.is_vector and self._modal is not None:
+            g = self._modal.gram()
+            return [(ca.bilin(g, zr, zr) + ca.bilin(g, zi, zi)) / scale for zr, zi in self._modal.z]
         if not settings.is_vector:
             n = self.n_mounts
             return [
@@ -375,15 +513,12 @@ class ResponseBlock:
 
         ctx = self._ctx
         scale = self.m_scale(settings)
+        lifted = [(self._y, self._start)] if self._y is not None else []
         explicit = self.slot_values(settings)
-        cache: dict[str, Any] = {}
+        at_start = ctx.start_function("slot_peaks", explicit, lifted)
 
         def start(E0: np.ndarray, p: np.ndarray) -> np.ndarray:
-            if "fn" not in cache:  # built at the first start, when every parameter exists
-                inputs = [ctx.E, *([self._y] if self._y is not None else []), ctx.p]
-                cache["fn"] = ca.Function("slot_peaks", inputs, [ca.vertcat(*explicit)])
-            args = [E0, *([self._start(E0, p)] if self._y is not None else []), p]
-            return np.asarray(cache["fn"](*args), dtype=float).ravel() * 1.001 + 1e-9
+            return at_start(E0, p) * 1.001 + 1e-9
 
         t = ctx.add_variables(f"{ctx.unique_name('peak')}_t", len(explicit), start)
         for k, (vr, vi) in enumerate(self._slot_vectors(settings)):

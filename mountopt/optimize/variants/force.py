@@ -33,29 +33,6 @@ RESPONSE_CHECK_RTOL = 1e-5
 LONG_BUILD_POINTS = 41
 
 
-def _max_at(
-    measures: Any,
-    ctx: NLPContext,
-    prior: list[Any],
-    E0: np.ndarray,
-    p: np.ndarray,
-    cache: dict[str, Any],
-):
-    """Start of an epigraph variable: the largest of the (scaled) measures at the start,
-    with the lifted variables it depends on (``prior``) at their own start values.
-
-    The measures' function is built at the first start (when every parameter exists) and
-    kept in ``cache``: built anew it took 45 ms of every force start."""
-    import casadi as ca
-
-    if "fn" not in cache:
-        inputs = [ctx.E, *[v for v, _ in prior], ctx.p]
-        cache["fn"] = ca.Function("m0", inputs, [ca.vertcat(*measures)])
-    fn = cache["fn"]
-    starts = [np.asarray(f(E0, p), dtype=float) for _, f in prior]
-    return np.array([float(np.max(np.array(fn(E0, *starts, p)))) * 1.001 + 1e-6])
-
-
 class Force(Variant):
     """Minimise the peak (an epigraph over the grid) or the mean square of the measure."""
 
@@ -76,10 +53,11 @@ class Force(Variant):
         measures = ctx.response(settings).grid_measure(settings)
         if settings.statistic == "peak":
             # epigraph: z >= every grid point's squared measure (scaled to ~1)
-            prior = list(ctx.variables)
-            cache: dict[str, Any] = {}
+            # its start: the largest measure at the start (the lifted variables the measures
+            # depend on at their own start values)
+            at_start = ctx.start_function("m0", measures, list(ctx.variables))
             z = ctx.add_variables(
-                "z_force", 1, lambda E0, p, m=measures: _max_at(m, ctx, prior, E0, p, cache)
+                "z_force", 1, lambda E0, p: np.array([np.max(at_start(E0, p)) * 1.001 + 1e-6])
             )
             for m in measures:
                 rows(z - m, 0.0, math.inf)
