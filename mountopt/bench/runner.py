@@ -528,6 +528,15 @@ def case_force(
 ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
+def _user_env() -> dict[str, str]:
+    """The environment of a timed process as a user's shell has it: warnings off, and
+    Python's bytecode cache on (an installed package has its .pyc files; a shell or CI that
+    sets PYTHONDONTWRITEBYTECODE would time the compiling of every module at each start)."""
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
 def _timed(cmd: Sequence[str], env: Mapping[str, str], cwd: Any = None) -> tuple[float, str]:
     """Wall time (launch to exit) and standard output of one process."""
     import subprocess
@@ -583,7 +592,7 @@ def case_process(n_starts: int, seed: int, rounds: int = 3) -> list[dict[str, An
             str(seed),
             "--json",
         ]
-        env = dict(os.environ, PYTHONWARNINGS="ignore")
+        env = _user_env()
         runs = [
             (
                 "scipy script (SLSQP, finite differences, one BLAS thread)",
@@ -632,7 +641,7 @@ def case_commands(repeats: int, force_starts: int, jobs_starts: int) -> list[dic
     back to back (median and spread): the interpreter with numpy and CasADi (the floor), the
     modal analysis, a one-start redesign, the force redesign, and a multistart with one and
     with two workers (paired, each round both)."""
-    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    env = _user_env()
     mo = [sys.executable, "-m", "mountopt"]
     clear = ["optimize", "v6_diesel", "--band", "9", "13.5", "--variant", "clear-band"]
     force = ["optimize", "v6_diesel_idle", "--variant", "force", "--max-size", "3.976"]
