@@ -291,6 +291,31 @@ def test_an_impossible_separation_is_proven_without_an_nlp_per_combination(cli):
     assert facts["enumeration"]["checked"] == 0  # screened out, none through the NLP
 
 
+@pytest.mark.parametrize("share", [38.0, 42.0])
+def test_a_criterion_without_a_box_proof_is_checked_in_numpy_before_any_nlp(
+    v6, v6_parts, share, monkeypatch
+):
+    """Energy shares have no proof over a box: each combination the band lets through was an
+    NLP of its own (86-87 here). The numpy check of the one design (what the NLP's answer is
+    judged by) comes first now: the same parts and price, 2 NLPs."""
+    from mountopt.criteria import MinEnergyShare
+    from mountopt.optimize import branch_bound
+
+    def run():
+        r = optimize(v6, V6_BAND, variant="price", catalogue=v6_parts,
+                     constraints=[MinEnergyShare(share)], raise_on_failure=False)  # fmt: skip
+        assert r.success, r.message
+        return r.facts.extra["catalogue"]
+
+    checked = run()
+    monkeypatch.setattr(branch_bound._Search, "meets_criteria", lambda *_: True)
+    by_nlp = run()
+    assert checked["parts"] == by_nlp["parts"] and checked["price"] == by_nlp["price"]
+    assert checked["certificate"] == by_nlp["certificate"] == "proven"
+    assert checked["enumeration"]["agrees"] and by_nlp["enumeration"]["agrees"]
+    assert checked["nlp_solves"] <= 3 < 20 < by_nlp["nlp_solves"]
+
+
 # --- the search ----------------------------------------------------------------------------------
 def test_v6_price_fixed_geometry_equals_enumerating_all_20736(v6, v6_parts):
     """The issue's first "What to show": the V-6, 12 parts, fixed geometry, the cheapest parts

@@ -428,13 +428,35 @@ class _Search:
         ok = [c for c in checked if c.status in st.SUCCESS_STATUSES]
         return min(ok, key=lambda c: c.objective) if ok else None
 
+    def meets_criteria(self, parts: Sequence[Sequence[int]], E: np.ndarray) -> bool:
+        """Whether one fixed design meets every criterion's numpy check (eigh, statics, the
+        check's own mode assignment): what the NLP at that design would be judged by, without
+        the NLP (about 1 ms against 50). A criterion without a proof over a box (energy
+        shares, mode order, static deflection) would otherwise send every combination the
+        others pass to an NLP of its own."""
+        from mountopt.optimize.check import CheckedDesign
+        from mountopt.optimize.solver import _settings_or_none
+
+        problem = self.node_problem(parts)
+        values = self.redesign.nlp.values_for(problem)
+        design = CheckedDesign(
+            problem.space,
+            np.asarray(E, dtype=float),
+            _settings_or_none(problem),
+            operating_point=problem.operating_point,
+        )
+        return all(c.check(design, values) is None for c in problem.criteria)
+
     def confirm(
         self, combo: tuple[int, ...], E: np.ndarray, key: int
     ) -> tuple[float, np.ndarray] | None:
         """A combination's own value and design where it meets every criterion: the NLP at
         the fixed design and its check, or with curve parts the exact evaluation."""
         if self.exact is None:
-            c = self.relax(tuple((p,) for p in combo), E, key)
+            parts = tuple((p,) for p in combo)
+            if self.fixed and not self.meets_criteria(parts, E):
+                return None
+            c = self.relax(parts, E, key)
             return None if c is None else (float(c.objective), np.array(c.raw.E))
         leaf = self.exact(combo)
         if not leaf.ok:
@@ -721,7 +743,10 @@ def enumerate_catalogue(
     for i in order:
         checked += 1
         combo = tuple(int(c) for c in combos[i])
-        c = search.relax(tuple((p,) for p in combo), search.layout.changes_of(combo), int(i))
+        parts, E = tuple((p,) for p in combo), search.layout.changes_of(combo)
+        if not search.meets_criteria(parts, E):
+            continue
+        c = search.relax(parts, E, int(i))
         if c is not None:
             found = (combo, float(c.objective))
             break
