@@ -143,19 +143,16 @@ class ForceDeflection:
         object.__setattr__(self, "force", f)
         # every slope a finite positive float: a table in the wrong units (mm read as m, or
         # 1e-303 m) overflows, and scipy's PCHIP then fails with a ValueError
-        slopes = [
-            (b - a) / (y - x)
-            for (x, y), (a, b) in zip(itertools.pairwise(d), itertools.pairwise(f), strict=True)
-        ]
-        for s, (x, y), (a, b) in zip(
-            slopes, itertools.pairwise(d), itertools.pairwise(f), strict=True
-        ):
+        slopes = []
+        for (x, y), (a, b) in zip(itertools.pairwise(d), itertools.pairwise(f), strict=True):
+            s = (b - a) / (y - x)
             if not (math.isfinite(s) and s > 0.0):
                 raise InvalidSystemError(
                     f"{key}.force",
                     f"its slope from deflection {x:g} to {y:g} ({b - a:g} over {y - x:g}) is "
                     "not a finite positive number in floating point: check the table's units",
                 )
+            slopes.append(s)
         try:
             pieces = self._pieces
         except ValueError:  # scipy's PCHIP: derivatives that overflow

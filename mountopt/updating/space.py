@@ -31,6 +31,7 @@ series (as in the redesign NLP); both are one-line errors.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -549,16 +550,13 @@ class FitSpace:
 
         system = self.system_at(theta)
         load = system.static_loads()[self.case]
-        last = self.__dict__.get("_last_equilibrium")
+        last = getattr(self, "_last_equilibrium", None)
+        x = None
         if last is not None:
-            try:
+            with contextlib.suppress(NoEquilibriumError):  # then from the linear start below
                 x = solve_equilibrium(system, load, self.case, start=last).displacement
-            except NoEquilibriumError:
-                x = None
-            if x is not None:
-                self._last_equilibrium = x
-                return x
-        x = solve_equilibrium(system, load, self.case).displacement
+        if x is None:
+            x = solve_equilibrium(system, load, self.case).displacement
         self._last_equilibrium = x
         return x
 
