@@ -205,6 +205,18 @@ def test_sweep_kinds_come_from_the_registry(cli):
     assert [c for c in base_columns() if c in swept] == [k.parameter for k in SWEEP_KINDS.values()]
 
 
+def test_every_sweep_kind_defines_its_point_and_neighbour_hooks():
+    # SweepKind.point and value_at raise NotImplementedError: the base class stands in only
+    # for a table of mixed kinds (its F and S), which never sweeps; every registered kind
+    # overrides both
+    from mountopt.studies.kinds import SWEEP_KINDS
+    from mountopt.studies.kinds.base import SweepKind
+
+    for name, kind in SWEEP_KINDS.items():
+        for hook in ("point", "value_at"):
+            assert getattr(type(kind), hook) is not getattr(SweepKind, hook), (name, hook)
+
+
 def test_benchmark_cases_are_entries():
     from mountopt.bench.runner import CASES, PARTS, case_keys
 

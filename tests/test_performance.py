@@ -144,19 +144,31 @@ def test_lifted_stiffness_for_many_mounts_same_optimum(monkeypatch):
     assert a.penalties.objective == pytest.approx(b.penalties.objective, rel=1e-6)
 
 
+def _modules_after(argv: list[str], which: str) -> str:
+    """Run ``mountopt ARGV`` in a fresh interpreter (it must exit 0), then print there
+    ``sorted(m for m in sys.modules if WHICH)``: what the command imported."""
+    code = (
+        "import contextlib, io, runpy, sys\n"
+        f"sys.argv = ['mountopt', *{argv!r}]\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    try:\n"
+        "        runpy.run_module('mountopt', run_name='__main__')\n"
+        "    except SystemExit as e:\n"
+        "        assert not e.code, e.code\n"
+        f"print(sorted(m for m in sys.modules if {which}))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return out.stdout.strip()
+
+
 def test_analyze_does_not_import_the_optimiser():
     # analyze needs neither the solver nor a redesign problem (0.2 s of imports): neither
     # the trust list of --user-module nor a flag parser in mountopt.optimize brings them
-    code = (
-        "import contextlib, io, sys\n"
-        "from mountopt.cli import main\n"
-        "with contextlib.redirect_stdout(io.StringIO()):\n"
-        "    assert main(['analyze', 'v6_diesel', '--samples', '200']) == 0\n"
-        "print(sorted(m for m in sys.modules if m.startswith('mountopt.optimize.')"
-        " and m.rpartition('.')[2] in ('problem', 'solver', 'nlp', 'result')))"
+    which = (
+        "m.startswith('mountopt.optimize.') and m.rpartition('.')[2] in "
+        "('problem', 'solver', 'nlp', 'result')"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+    assert _modules_after(["analyze", "v6_diesel", "--samples", "200"], which) == "[]"
 
 
 def test_start_up_imports_only_what_the_command_needs():
@@ -237,15 +249,4 @@ def test_start_up_imports_only_what_the_command_needs():
 def test_commands_import_neither_pandas_nor_scipy(argv, expected):
     # analyze and optimize print from arrays and rows: pandas (0.3-0.5 s) and scipy.linalg
     # (0.3 s) are imported only where a table or a scipy routine is asked for
-    code = (
-        "import contextlib, io, runpy, sys\n"
-        f"sys.argv = ['mountopt', *{argv!r}]\n"
-        "with contextlib.redirect_stdout(io.StringIO()):\n"
-        "    try:\n"
-        "        runpy.run_module('mountopt', run_name='__main__')\n"
-        "    except SystemExit as e:\n"
-        "        assert not e.code, e.code\n"
-        "print(sorted(m for m in ('numpy', 'pandas', 'scipy', 'casadi') if m in sys.modules))"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == str(expected)
+    assert _modules_after(argv, "m in ('numpy', 'pandas', 'scipy', 'casadi')") == str(expected)
